@@ -1,0 +1,5 @@
+"""``python -m demcal`` is the ``demcal`` command."""
+
+from demcal.cli.main import main
+
+main()

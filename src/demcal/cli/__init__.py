@@ -1,0 +1,1 @@
+"""Command line (typer). Each command group lives in its own module and is registered in main."""
