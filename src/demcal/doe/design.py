@@ -53,7 +53,9 @@ class Design:
     def __post_init__(self) -> None:
         coded = np.asarray(self.coded, dtype=float)
         if coded.ndim != 2 or coded.shape[1] != len(self.space):
-            raise ConfigError(f"coded matrix must have {len(self.space)} columns, got shape {coded.shape}")
+            raise ConfigError(
+                f"coded matrix must have {len(self.space)} columns, got shape {coded.shape}"
+            )
         object.__setattr__(self, "coded", coded)
         if len(self.point_type) != coded.shape[0]:
             raise ConfigError("point_type must give one label per run")
@@ -61,7 +63,11 @@ class Design:
         if dummy.size == 0:
             dummy = np.zeros((coded.shape[0], 0))
         object.__setattr__(self, "dummy", dummy)
-        order = np.arange(1, coded.shape[0] + 1) if self.run_order is None else np.asarray(self.run_order)
+        order = (
+            np.arange(1, coded.shape[0] + 1)
+            if self.run_order is None
+            else np.asarray(self.run_order)
+        )
         if sorted(order.tolist()) != list(range(1, coded.shape[0] + 1)):
             raise ConfigError("run_order must be a permutation of 1..n")
         object.__setattr__(self, "run_order", order)
@@ -154,7 +160,7 @@ def read_design_csv(path: str | Path) -> tuple[pd.DataFrame, FactorSpace | None,
     first = text.splitlines()[0] if text else ""
     if first.startswith(_MARK):
         try:
-            meta = json.loads(first[len(_MARK):])
+            meta = json.loads(first[len(_MARK) :])
             space = FactorSpace(
                 Factor(d["name"], d["low"], d["high"], d.get("unit", "")) for d in meta["factors"]
             )

@@ -40,7 +40,9 @@ class Factor:
             if not isinstance(value, int | float) or not math.isfinite(value):
                 raise bad_value(f"{self.name}.{field}", value, "a finite number")
         if self.low == self.high:
-            raise bad_value(f"{self.name}.high", self.high, f"a value different from low = {self.low}")
+            raise bad_value(
+                f"{self.name}.high", self.high, f"a value different from low = {self.low}"
+            )
         object.__setattr__(self, "low", float(self.low))
         object.__setattr__(self, "high", float(self.high))
 
@@ -151,7 +153,9 @@ class FactorSpace(Sequence[Factor]):
 
     def _check_width(self, m: np.ndarray) -> None:
         if m.shape[1] != len(self):
-            raise ConfigError(f"expected {len(self)} factor columns ({', '.join(self.names)}), got {m.shape[1]}")
+            raise ConfigError(
+                f"expected {len(self)} factor columns ({', '.join(self.names)}), got {m.shape[1]}"
+            )
 
     def to_list(self) -> list[dict]:
         return [f.to_dict() for f in self._factors]

@@ -13,7 +13,9 @@ from demcal.doe.factors import FactorSpace
 __all__ = ["steepest_path", "path_from_model", "relative_error", "best_step"]
 
 
-def steepest_path(start: Mapping[str, float], step: Mapping[str, float], n_steps: int) -> pd.DataFrame:
+def steepest_path(
+    start: Mapping[str, float], step: Mapping[str, float], n_steps: int
+) -> pd.DataFrame:
     """Path in actual units from a start point and signed step sizes given by the user.
 
     The papers' steepest-climb tables are built this way (seed 001 Table 4: start at the low
@@ -32,8 +34,15 @@ def steepest_path(start: Mapping[str, float], step: Mapping[str, float], n_steps
     return df
 
 
-def path_from_model(space: FactorSpace, coefficients: Mapping[str, float], *, key: str,
-                    key_step: float, n_steps: int, maximise: bool = True) -> pd.DataFrame:
+def path_from_model(
+    space: FactorSpace,
+    coefficients: Mapping[str, float],
+    *,
+    key: str,
+    key_step: float,
+    n_steps: int,
+    maximise: bool = True,
+) -> pd.DataFrame:
     """Path of steepest ascent (or descent) from a first-order model in coded units.
 
     Each factor moves ``b_j / |b_key| * key_step`` coded units per step (Montgomery §11.2),

@@ -80,7 +80,11 @@ def plackett_burman(factors, *, n_runs: int | None = None, centre_points: int = 
         raise bad_value("number of factors", k, f"at most {n_runs - 1} for {n_runs} runs")
     m = plackett_burman_matrix(n_runs)
     d = Design(
-        space, m[:, :k], ("factorial",) * n_runs, "plackett-burman", dummy=m[:, k:],
+        space,
+        m[:, :k],
+        ("factorial",) * n_runs,
+        "plackett-burman",
+        dummy=m[:, k:],
         info={"n_runs": n_runs},
     )
     return d.with_centre_points(centre_points)
@@ -110,7 +114,9 @@ def full_factorial(factors, *, centre_points: int = 0) -> Design:
     if len(space) > 12:
         raise bad_value("number of factors", len(space), "at most 12 for a full factorial")
     m = pyDOE3.ff2n(len(space))
-    return Design(space, m, ("factorial",) * len(m), "full-factorial").with_centre_points(centre_points)
+    return Design(space, m, ("factorial",) * len(m), "full-factorial").with_centre_points(
+        centre_points
+    )
 
 
 def fractional_factorial(factors, generators: str, *, centre_points: int = 0) -> Design:
@@ -125,7 +131,8 @@ def fractional_factorial(factors, generators: str, *, centre_points: int = 0) ->
     words = generators.split()
     if len(words) != len(space):
         raise ConfigError(
-            f"generators {generators!r} give {len(words)} columns but there are {len(space)} factors"
+            f"generators {generators!r} give {len(words)} columns "
+            f"but there are {len(space)} factors"
         )
     try:
         m = pyDOE3.fracfact(generators)
@@ -133,5 +140,6 @@ def fractional_factorial(factors, generators: str, *, centre_points: int = 0) ->
         raise bad_value("generators", generators, f"letters a..z per base factor ({exc})") from None
     if np.linalg.matrix_rank(m) < len(space):
         raise ConfigError(f"generators {generators!r} repeat a column; factors would be aliased")
-    return Design(space, m, ("factorial",) * len(m), "fractional-factorial",
-                  info={"generators": generators}).with_centre_points(centre_points)
+    return Design(
+        space, m, ("factorial",) * len(m), "fractional-factorial", info={"generators": generators}
+    ).with_centre_points(centre_points)

@@ -16,8 +16,9 @@ from demcal.doe.screening import as_space
 __all__ = ["latin_hypercube", "sobol"]
 
 
-def latin_hypercube(factors, n_runs: int, *, seed: int | None = None,
-                    criterion: str | None = "maximin") -> Design:
+def latin_hypercube(
+    factors, n_runs: int, *, seed: int | None = None, criterion: str | None = "maximin"
+) -> Design:
     """Latin hypercube (pyDOE3 ``lhs``) with a reproducible seed.
 
     >>> latin_hypercube(3, 10, seed=1).n_runs
