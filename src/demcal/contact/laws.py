@@ -1,0 +1,73 @@
+"""Contact laws as pure scalar functions (stdlib ``math`` only, no numba).
+
+The engine compiles these with ``numba.njit``; tests call them in plain Python against hand
+calculations. Every formula follows ``shared/docs/physics.md`` (EDEM Hertz-Mindlin (no slip),
+Tsuji et al. 1992 damping, Mindlin tangential stiffness, Ai et al. 2011 rolling models).
+"""
+
+import math
+
+#: 2 * sqrt(5/6): prefactor of EDEM's damping law F_d = -2 sqrt(5/6) beta sqrt(S m*) v
+DAMPING_PREFACTOR = 2.0 * math.sqrt(5.0 / 6.0)
+
+
+def damping_ratio_from_restitution(restitution):
+    """EDEM's beta = ln(e) / sqrt(ln(e)^2 + pi^2), <= 0 for 0 < e <= 1.
+
+    >>> round(damping_ratio_from_restitution(0.5), 6)
+    -0.215999
+    """
+    le = math.log(restitution)
+    return le / math.sqrt(le * le + math.pi * math.pi)
+
+
+def effective_modulus(E1, nu1, E2, nu2):
+    """E* from 1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2 (Pa).
+
+    >>> round(effective_modulus(52e6, 0.25, 52e6, 0.25) / 1e6, 3)
+    27.733
+    """
+    return 1.0 / ((1.0 - nu1 * nu1) / E1 + (1.0 - nu2 * nu2) / E2)
+
+
+def effective_shear_modulus(G1, nu1, G2, nu2):
+    """G* from 1/G* = (2 - nu1)/G1 + (2 - nu2)/G2 (Pa; Mindlin, as LIGGGHTS/LAMMPS/DEM-Engine)."""
+    return 1.0 / ((2.0 - nu1) / G1 + (2.0 - nu2) / G2)
+
+
+def hertz_normal_force(E_star, R_star, overlap):
+    """Elastic Hertz force F_n = 4/3 E* sqrt(R*) delta^1.5 (N); 0 for no overlap."""
+    if overlap <= 0.0:
+        return 0.0
+    return (4.0 / 3.0) * E_star * math.sqrt(R_star * overlap) * overlap
+
+
+def normal_stiffness(E_star, R_star, overlap):
+    """Tangent normal stiffness S_n = 2 E* sqrt(R* delta) (N/m)."""
+    return 2.0 * E_star * math.sqrt(R_star * overlap)
+
+
+def tangential_stiffness(G_star, R_star, overlap):
+    """Mindlin no-slip tangential stiffness S_t = 8 G* sqrt(R* delta) (N/m)."""
+    return 8.0 * G_star * math.sqrt(R_star * overlap)
+
+
+def damping_coefficient(beta, stiffness, m_star):
+    """Viscous coefficient c = -2 sqrt(5/6) beta sqrt(S m*) >= 0 (N s/m)."""
+    return -DAMPING_PREFACTOR * beta * math.sqrt(stiffness * m_star)
+
+
+def rolling_stiffness_epsd(E_star, R_star, overlap, rolling_friction, rolling_radius):
+    """EPSD (Ai et al. 2011, 3D) k_r = 2.25 k_n mu_r^2 R_r^2 with k_n = F_n/delta (N m/rad)."""
+    k_n = (4.0 / 3.0) * E_star * math.sqrt(R_star * overlap)
+    return 2.25 * k_n * rolling_friction * rolling_friction * rolling_radius * rolling_radius
+
+
+def hertz_contact_time(E_star, R_star, m_star, impact_speed):
+    """Duration of an elastic Hertz impact t_c = 2.9435 delta_max / V (s)."""
+    return 2.9435 * hertz_max_overlap(E_star, R_star, m_star, impact_speed) / impact_speed
+
+
+def hertz_max_overlap(E_star, R_star, m_star, impact_speed):
+    """delta_max = (15 m* V^2 / (16 E* sqrt(R*)))^(2/5) (m)."""
+    return (15.0 * m_star * impact_speed**2 / (16.0 * E_star * math.sqrt(R_star))) ** 0.4

@@ -1,0 +1,592 @@
+"""Numba CPU kernels: neighbour lists, contact forces, wall contacts, integration.
+
+Hand-written because no library offers DEM contact kernels. Structure of arrays, float64,
+``(N, 3)`` C-contiguous vectors. Kernels never raise: they return status codes that the host
+(``engine.simulation``) turns into errors with the step, time and what to change.
+
+Contact law of one pair (physics.md §1, §2, §9):
+  delta = R_i + R_j - |x_i - x_j|, n = (x_i - x_j)/|x_i - x_j|, r_c = R - delta/2
+  v_rel = v_i - v_j - (r_ci w_i + r_cj w_j) x n
+  F_n = 4/3 E* sqrt(R*) delta^1.5 + c_n (-v_n),  c_n = -2 sqrt(5/6) beta sqrt(S_n m*)
+  delta_t += v_t dt (rotated onto the tangent plane, magnitude kept)
+  F_t = -S_t delta_t - c_t v_t, capped at mu_s |F_n| with the spring truncated
+  rolling: standard (EDEM type A) tau_i = -mu_r F_n r_ci w_i/|w_i|; or EPSD (type C).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from demcal.contact import laws
+
+_DP = laws.DAMPING_PREFACTOR
+
+ROLLING_NONE = 0
+ROLLING_STANDARD = 1
+ROLLING_EPSD = 2
+
+STATUS_OK = 0
+STATUS_REBUILD = 1
+STATUS_NAN = 2
+STATUS_OVERLAP = 3
+STATUS_LOST = 4
+
+WALL_PLANE = 0
+WALL_PLATE = 1
+WALL_FRUSTUM = 2
+WALL_DISC = 3
+
+
+# --------------------------------------------------------------------------- neighbour list
+@njit(cache=True)
+def _grid(pos, n, cell_size):
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for d in range(3):
+        lo[d] = pos[0, d]
+        hi[d] = pos[0, d]
+    for i in range(1, n):
+        for d in range(3):
+            v = pos[i, d]
+            if v < lo[d]:
+                lo[d] = v
+            if v > hi[d]:
+                hi[d] = v
+    # keep the grid at most ~4 cells per particle: far-flung particles only cost bigger cells
+    cs = cell_size
+    while True:
+        dims = np.empty(3, np.int64)
+        total = 1
+        for d in range(3):
+            dims[d] = max(1, int((hi[d] - lo[d]) / cs) + 1)
+            total *= dims[d]
+        if total <= 4 * n + 64:
+            break
+        cs *= 1.5
+    return lo, dims, cs
+
+
+@njit(cache=True)
+def _cell_sort(pos, n, lo, dims, cs):
+    ncell = dims[0] * dims[1] * dims[2]
+    cid = np.empty(n, np.int64)
+    for i in range(n):
+        cx = min(int((pos[i, 0] - lo[0]) / cs), dims[0] - 1)
+        cy = min(int((pos[i, 1] - lo[1]) / cs), dims[1] - 1)
+        cz = min(int((pos[i, 2] - lo[2]) / cs), dims[2] - 1)
+        cid[i] = (cz * dims[1] + cy) * dims[0] + cx
+    start = np.zeros(ncell + 1, np.int64)
+    for i in range(n):
+        start[cid[i] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        c = cid[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return cid, start, order
+
+
+@njit(parallel=True, cache=True)
+def _neighbour_pass(pos, rad, n, skin, lo, dims, cs, cid, cstart, order, nbr_start, nbr_j, count_only):
+    counts = np.zeros(n, np.int64)
+    for i in prange(n):
+        c = cid[i]
+        cx = c % dims[0]
+        cy = (c // dims[0]) % dims[1]
+        cz = c // (dims[0] * dims[1])
+        k = 0 if count_only else nbr_start[i]
+        xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], rad[i]
+        for dz in range(-1, 2):
+            z = cz + dz
+            if z < 0 or z >= dims[2]:
+                continue
+            for dy in range(-1, 2):
+                y = cy + dy
+                if y < 0 or y >= dims[1]:
+                    continue
+                for dx in range(-1, 2):
+                    x = cx + dx
+                    if x < 0 or x >= dims[0]:
+                        continue
+                    cc = (z * dims[1] + y) * dims[0] + x
+                    for p in range(cstart[cc], cstart[cc + 1]):
+                        j = order[p]
+                        if j <= i:
+                            continue
+                        ddx = xi - pos[j, 0]
+                        ddy = yi - pos[j, 1]
+                        ddz = zi - pos[j, 2]
+                        cut = ri + rad[j] + skin
+                        if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
+                            if not count_only:
+                                nbr_j[k] = j
+                            k += 1
+        if count_only:
+            counts[i] = k
+    return counts
+
+
+@njit(cache=True)
+def _sort_rows(nbr_start, nbr_j, n):
+    # sorted rows make the list independent of cell layout (determinism) and history lookups simple
+    for i in range(n):
+        a, b = nbr_start[i], nbr_start[i + 1]
+        if b - a > 1:
+            nbr_j[a:b] = np.sort(nbr_j[a:b])
+
+
+@njit(cache=True)
+def build_neighbours(pos, rad, n, skin, cell_size):
+    """Half Verlet list (j > i) of pairs closer than R_i + R_j + skin, plus its transpose.
+
+    Returns nbr_start (n+1), nbr_j (m), rev_start (n+1), rev_k (m): rev_k lists, for each
+    particle p, the entries k with nbr_j[k] == p.
+    """
+    nbr_start = np.zeros(n + 1, np.int64)
+    if n == 0:
+        z = np.zeros(0, np.int32)
+        return nbr_start, z, nbr_start.copy(), np.zeros(0, np.int64)
+    lo, dims, cs = _grid(pos, n, cell_size)
+    cid, cstart, order = _cell_sort(pos, n, lo, dims, cs)
+    dummy = np.zeros(0, np.int32)
+    counts = _neighbour_pass(pos, rad, n, skin, lo, dims, cs, cid, cstart, order, nbr_start, dummy, True)
+    for i in range(n):
+        nbr_start[i + 1] = nbr_start[i] + counts[i]
+    m = nbr_start[n]
+    nbr_j = np.empty(m, np.int32)
+    _neighbour_pass(pos, rad, n, skin, lo, dims, cs, cid, cstart, order, nbr_start, nbr_j, False)
+    _sort_rows(nbr_start, nbr_j, n)
+    rev_start = np.zeros(n + 1, np.int64)
+    for k in range(m):
+        rev_start[nbr_j[k] + 1] += 1
+    for i in range(n):
+        rev_start[i + 1] += rev_start[i]
+    fill = rev_start[:-1].copy()
+    rev_k = np.empty(m, np.int64)
+    for i in range(n):
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr_j[k]
+            rev_k[fill[j]] = k
+            fill[j] += 1
+    return nbr_start, nbr_j, rev_start, rev_k
+
+
+@njit(parallel=True, cache=True)
+def transfer_history(n, old_start, old_j, old_hist, new_start, new_j, new_hist):
+    """Copy each pair's history (rows of (m, c) arrays) from the old list to the new one."""
+    for i in prange(n):
+        a0, b0 = old_start[i], old_start[i + 1]
+        p = a0
+        for k in range(new_start[i], new_start[i + 1]):
+            j = new_j[k]
+            while p < b0 and old_j[p] < j:
+                p += 1
+            if p < b0 and old_j[p] == j:
+                for c in range(new_hist.shape[1]):
+                    new_hist[k, c] = old_hist[p, c]
+            else:
+                for c in range(new_hist.shape[1]):
+                    new_hist[k, c] = 0.0
+
+
+# --------------------------------------------------------------------------- contact law
+@njit(cache=True)
+def _rotate_keep_length(hx, hy, hz, nx, ny, nz):
+    """Project a history vector onto the tangent plane of n and restore its length."""
+    h2 = hx * hx + hy * hy + hz * hz
+    if h2 == 0.0:
+        return 0.0, 0.0, 0.0
+    d = hx * nx + hy * ny + hz * nz
+    px, py, pz = hx - d * nx, hy - d * ny, hz - d * nz
+    p2 = px * px + py * py + pz * pz
+    if p2 == 0.0:
+        return 0.0, 0.0, 0.0
+    s = math.sqrt(h2 / p2)
+    return px * s, py * s, pz * s
+
+
+@njit(cache=True)
+def _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
+             r_star, m_star, i_roll, E_star, G_star, beta, mu_s, mu_r, hist, k, dt_hist,
+             rolling_model, rolling_damping, clip_normal, coulomb_on_total, wall):
+    """Force on i and torques on i and j of one contact; updates hist[k] in place.
+
+    hist[k, 0:3] tangential displacement; hist[k, 3:6] rolling spring moment (EPSD).
+    Returns (fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn_elastic).
+    """
+    vn = vrx * nx + vry * ny + vrz * nz
+    vtx, vty, vtz = vrx - vn * nx, vry - vn * ny, vrz - vn * nz
+    a = math.sqrt(r_star * delta)
+    fn_el = (4.0 / 3.0) * E_star * a * delta
+    s_n = 2.0 * E_star * a
+    c_n = -_DP * beta * math.sqrt(s_n * m_star)
+    fn = fn_el - c_n * vn
+    if clip_normal and fn < 0.0:
+        fn = 0.0
+    # tangential (Mindlin no-slip stiffness, Coulomb cap with spring truncation)
+    hx, hy, hz = _rotate_keep_length(hist[k, 0], hist[k, 1], hist[k, 2], nx, ny, nz)
+    hx += vtx * dt_hist
+    hy += vty * dt_hist
+    hz += vtz * dt_hist
+    s_t = 8.0 * G_star * a
+    c_t = -_DP * beta * math.sqrt(s_t * m_star)
+    ftx = -s_t * hx - c_t * vtx
+    fty = -s_t * hy - c_t * vty
+    ftz = -s_t * hz - c_t * vtz
+    f_lim = mu_s * (abs(fn) if coulomb_on_total else fn_el)
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
+    if ft2 > f_lim * f_lim:
+        sc = f_lim / math.sqrt(ft2)
+        ftx *= sc
+        fty *= sc
+        ftz *= sc
+        hx = -(ftx + c_t * vtx) / s_t
+        hy = -(fty + c_t * vty) / s_t
+        hz = -(ftz + c_t * vtz) / s_t
+    hist[k, 0] = hx
+    hist[k, 1] = hy
+    hist[k, 2] = hz
+    # torque of the tangential force: T_i = -r_ci n x F_t, T_j = -r_cj n x F_t
+    cx = ny * ftz - nz * fty
+    cy = nz * ftx - nx * ftz
+    cz = nx * fty - ny * ftx
+    tix, tiy, tiz = -rci * cx, -rci * cy, -rci * cz
+    tjx, tjy, tjz = -rcj * cx, -rcj * cy, -rcj * cz
+    if mu_r > 0.0:
+        if rolling_model == ROLLING_STANDARD:
+            wi = math.sqrt(wix * wix + wiy * wiy + wiz * wiz)
+            if wi > 0.0:
+                s = -mu_r * fn_el * rci / wi
+                tix += s * wix
+                tiy += s * wiy
+                tiz += s * wiz
+            if not wall:
+                wj = math.sqrt(wjx * wjx + wjy * wjy + wjz * wjz)
+                if wj > 0.0:
+                    s = -mu_r * fn_el * rcj / wj
+                    tjx += s * wjx
+                    tjy += s * wjy
+                    tjz += s * wjz
+        elif rolling_model == ROLLING_EPSD:
+            wrx, wry, wrz = wix - wjx, wiy - wjy, wiz - wjz
+            d = wrx * nx + wry * ny + wrz * nz
+            wrx -= d * nx
+            wry -= d * ny
+            wrz -= d * nz
+            mx, my, mz = _rotate_keep_length(hist[k, 3], hist[k, 4], hist[k, 5], nx, ny, nz)
+            k_r = 2.25 * (fn_el / delta) * mu_r * mu_r * r_star * r_star
+            mx -= k_r * wrx * dt_hist
+            my -= k_r * wry * dt_hist
+            mz -= k_r * wrz * dt_hist
+            m_max = mu_r * r_star * fn_el
+            m2 = mx * mx + my * my + mz * mz
+            full = m2 > m_max * m_max
+            if full:
+                sc = m_max / math.sqrt(m2)
+                mx *= sc
+                my *= sc
+                mz *= sc
+            hist[k, 3] = mx
+            hist[k, 4] = my
+            hist[k, 5] = mz
+            if not full:
+                c_r = rolling_damping * 2.0 * math.sqrt(i_roll * k_r)
+                mx -= c_r * wrx
+                my -= c_r * wry
+                mz -= c_r * wrz
+            tix += mx
+            tiy += my
+            tiz += mz
+            tjx -= mx
+            tjy -= my
+            tjz -= mz
+    return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, tix, tiy, tiz, tjx, tjy, tjz, fn_el)
+
+
+@njit(parallel=True, cache=True)
+def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
+                E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+                clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap, row_contacts):
+    """Contact forces of every listed pair; results per pair entry (no write races)."""
+    for i in prange(n):
+        xi, yi, zi, ri, mi = pos[i, 0], pos[i, 1], pos[i, 2], rad[i], mass[i]
+        mati = mat[i]
+        worst = 0.0
+        ncont = 0
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr_j[k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            dz = zi - pos[j, 2]
+            rj = rad[j]
+            rsum = ri + rj
+            d2 = dx * dx + dy * dy + dz * dz
+            if d2 >= rsum * rsum:
+                for c in range(hist.shape[1]):
+                    hist[k, c] = 0.0
+                for c in range(3):
+                    pf[k, c] = 0.0
+                    pti[k, c] = 0.0
+                    ptj[k, c] = 0.0
+                continue
+            d = math.sqrt(d2)
+            delta = rsum - d
+            nx, ny, nz = dx / d, dy / d, dz / d
+            if reduced_lever:
+                rci, rcj = ri - 0.5 * delta, rj - 0.5 * delta
+            else:
+                rci, rcj = ri, rj
+            wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
+            wjx, wjy, wjz = omega[j, 0], omega[j, 1], omega[j, 2]
+            # rotational part of the contact-point velocity: (r_ci w_i + r_cj w_j) x n
+            sx = rci * wix + rcj * wjx
+            sy = rci * wiy + rcj * wjy
+            sz = rci * wiz + rcj * wjz
+            vrx = vel[i, 0] - vel[j, 0] - (sy * nz - sz * ny)
+            vry = vel[i, 1] - vel[j, 1] - (sz * nx - sx * nz)
+            vrz = vel[i, 2] - vel[j, 2] - (sx * ny - sy * nx)
+            mj = mass[j]
+            m_star = mi * mj / (mi + mj)
+            r_star = ri * rj / rsum
+            i_roll = 1.0 / (1.0 / (1.4 * mi * ri * ri) + 1.0 / (1.4 * mj * rj * rj))
+            matj = mat[j]
+            res = _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
+                           r_star, m_star, i_roll, E_star[mati, matj], G_star[mati, matj],
+                           beta[mati, matj], mu_s[mati, matj], mu_r[mati, matj], hist, k, dt_hist,
+                           rolling_model, rolling_damping, clip_normal, coulomb_on_total, False)
+            pf[k, 0], pf[k, 1], pf[k, 2] = res[0], res[1], res[2]
+            pti[k, 0], pti[k, 1], pti[k, 2] = res[3], res[4], res[5]
+            ptj[k, 0], ptj[k, 1], ptj[k, 2] = res[6], res[7], res[8]
+            ncont += 1
+            ov = delta / min(ri, rj)
+            if ov > worst:
+                worst = ov
+        row_overlap[i] = worst
+        row_contacts[i] = ncont
+
+
+# --------------------------------------------------------------------------- walls
+@njit(cache=True)
+def _wall_closest(kind, o, e1, e2, e3, prm, x, y, z):
+    """Closest point c on a wall surface to (x, y, z), the unit normal from c to the point,
+    and the signed distance (for planes) or distance (others)."""
+    rx, ry, rz = x - o[0], y - o[1], z - o[2]
+    l3 = rx * e3[0] + ry * e3[1] + rz * e3[2]
+    if kind == WALL_PLANE:
+        return x - l3 * e3[0], y - l3 * e3[1], z - l3 * e3[2], e3[0], e3[1], e3[2], l3
+    l1 = rx * e1[0] + ry * e1[1] + rz * e1[2]
+    l2 = rx * e2[0] + ry * e2[1] + rz * e2[2]
+    if kind == WALL_PLATE:
+        c1 = min(max(l1, -prm[0]), prm[0])
+        c2 = min(max(l2, -prm[1]), prm[1])
+        c3 = 0.0
+    else:
+        rho = math.sqrt(l1 * l1 + l2 * l2)
+        if rho > 0.0:
+            u1, u2 = l1 / rho, l2 / rho
+        else:
+            u1, u2 = 1.0, 0.0
+        if kind == WALL_FRUSTUM:
+            r0, r1, h = prm[0], prm[1], prm[2]
+            sr, sz = r1 - r0, h
+            t = ((rho - r0) * sr + l3 * sz) / (sr * sr + sz * sz)
+            t = min(max(t, 0.0), 1.0)
+            rc = r0 + t * sr
+            c3 = t * sz
+        else:  # disc / annulus
+            rc = min(max(rho, prm[0]), prm[1])
+            c3 = 0.0
+        c1, c2 = rc * u1, rc * u2
+    cx = o[0] + c1 * e1[0] + c2 * e2[0] + c3 * e3[0]
+    cy = o[1] + c1 * e1[1] + c2 * e2[1] + c3 * e3[1]
+    cz = o[2] + c1 * e1[2] + c2 * e2[2] + c3 * e3[2]
+    dx, dy, dz = x - cx, y - cy, z - cz
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist > 0.0:
+        return cx, cy, cz, dx / dist, dy / dist, dz / dist, dist
+    return cx, cy, cz, e3[0], e3[1], e3[2], 0.0
+
+
+@njit(cache=True)
+def wall_distances(kind, origin, e1, e2, e3, params, pos, rad):
+    """Overlap R - distance of every particle with every wall, (n, n_walls) (for insertion)."""
+    n, nw = pos.shape[0], kind.shape[0]
+    out = np.empty((n, nw))
+    for i in range(n):
+        for w in range(nw):
+            res = _wall_closest(kind[w], origin[w], e1[w], e2[w], e3[w], params[w], pos[i, 0], pos[i, 1], pos[i, 2])
+            out[i, w] = rad[i] - res[6]
+    return out
+
+
+@njit(parallel=True, cache=True)
+def gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity,
+                  nbr_start, rev_start, rev_k, pf, pti, ptj,
+                  wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint, wactive, whist,
+                  E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+                  clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts):
+    """Sum pair forces onto particles, add wall contacts and gravity (one thread per particle)."""
+    nw = wkind.shape[0]
+    for i in prange(n):
+        mi = mass[i]
+        fx, fy, fz = mi * gravity[0], mi * gravity[1], mi * gravity[2]
+        tx, ty, tz = 0.0, 0.0, 0.0
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            fx += pf[k, 0]
+            fy += pf[k, 1]
+            fz += pf[k, 2]
+            tx += pti[k, 0]
+            ty += pti[k, 1]
+            tz += pti[k, 2]
+        ncont = row_contacts[i]
+        for q in range(rev_start[i], rev_start[i + 1]):
+            k = rev_k[q]
+            if pf[k, 0] != 0.0 or pf[k, 1] != 0.0 or pf[k, 2] != 0.0:
+                ncont += 1
+            fx -= pf[k, 0]
+            fy -= pf[k, 1]
+            fz -= pf[k, 2]
+            tx += ptj[k, 0]
+            ty += ptj[k, 1]
+            tz += ptj[k, 2]
+        ri = rad[i]
+        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        worst = row_overlap[i]
+        for w in range(nw):
+            cx, cy, cz, nx, ny, nz, dist = _wall_closest(wkind[w], worigin[w], we1[w], we2[w], we3[w],
+                                                         wparams[w], x, y, z)
+            delta = ri - dist
+            if delta <= 0.0:
+                for c in range(whist.shape[2]):
+                    whist[i, w, c] = 0.0
+                continue
+            # wall velocity at the contact point: V + Omega a x (c - p)
+            vwx, vwy, vwz = 0.0, 0.0, 0.0
+            if wactive[w]:
+                om = wang[w]
+                px, py, pz = cx - wpoint[w, 0], cy - wpoint[w, 1], cz - wpoint[w, 2]
+                ax, ay, az = waxis[w, 0], waxis[w, 1], waxis[w, 2]
+                vwx = wvel[w, 0] + om * (ay * pz - az * py)
+                vwy = wvel[w, 1] + om * (az * px - ax * pz)
+                vwz = wvel[w, 2] + om * (ax * py - ay * px)
+            rci = (ri - delta) if reduced_lever else ri
+            wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
+            vrx = vel[i, 0] - vwx - rci * (wiy * nz - wiz * ny)
+            vry = vel[i, 1] - vwy - rci * (wiz * nx - wix * nz)
+            vrz = vel[i, 2] - vwz - rci * (wix * ny - wiy * nx)
+            mw = wmat[w]
+            res = _contact(delta, nx, ny, nz, rci, 0.0, vrx, vry, vrz, wix, wiy, wiz, 0.0, 0.0, 0.0,
+                           ri, mi, 1.4 * mi * ri * ri, E_star[mat[i], mw], G_star[mat[i], mw],
+                           beta[mat[i], mw], mu_s[mat[i], mw], mu_r[mat[i], mw], whist[i], w, dt_hist,
+                           rolling_model, rolling_damping, clip_normal, coulomb_on_total, True)
+            fx += res[0]
+            fy += res[1]
+            fz += res[2]
+            tx += res[3]
+            ty += res[4]
+            tz += res[5]
+            ncont += 1
+            ov = delta / ri
+            if ov > worst:
+                worst = ov
+        row_overlap[i] = worst
+        row_contacts[i] = ncont
+        force[i, 0], force[i, 1], force[i, 2] = fx, fy, fz
+        torque[i, 0], torque[i, 1], torque[i, 2] = tx, ty, tz
+
+
+# --------------------------------------------------------------------------- integration
+@njit(parallel=True, cache=True)
+def kick_drift(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, pos_ref, disp2):
+    """First half of velocity Verlet: v += dt/2 F/m, w += dt/2 T/I, x += dt v."""
+    h = 0.5 * dt
+    for i in prange(n):
+        im, ii = inv_mass[i], inv_inertia[i]
+        d2 = 0.0
+        for c in range(3):
+            vel[i, c] += h * force[i, c] * im
+            omega[i, c] += h * torque[i, c] * ii
+            pos[i, c] += dt * vel[i, c]
+            dd = pos[i, c] - pos_ref[i, c]
+            d2 += dd * dd
+        disp2[i] = d2
+
+
+@njit(parallel=True, cache=True)
+def kick(n, vel, omega, force, torque, inv_mass, inv_inertia, dt, bad):
+    """Second half of velocity Verlet; marks non-finite velocities in ``bad``."""
+    h = 0.5 * dt
+    for i in prange(n):
+        im, ii = inv_mass[i], inv_inertia[i]
+        ok = True
+        for c in range(3):
+            vel[i, c] += h * force[i, c] * im
+            omega[i, c] += h * torque[i, c] * ii
+            if not (math.isfinite(vel[i, c]) and math.isfinite(omega[i, c])):
+                ok = False
+        bad[i] = 0 if ok else 1
+
+
+@njit(cache=True)
+def _rodrigues(vx, vy, vz, ax, ay, az, ang):
+    c, s = math.cos(ang), math.sin(ang)
+    d = ax * vx + ay * vy + az * vz
+    cx, cy, cz = ay * vz - az * vy, az * vx - ax * vz, ax * vy - ay * vx
+    return (vx * c + cx * s + ax * d * (1 - c), vy * c + cy * s + ay * d * (1 - c),
+            vz * c + cz * s + az * d * (1 - c))
+
+
+@njit(cache=True)
+def move_walls(t, dt, worigin, we1, we2, we3, wvel, wang, waxis, wpoint, wstart, wend, wactive):
+    """Advance every wall from t to t + dt by its exact rigid motion; set wactive for t + dt."""
+    for w in range(worigin.shape[0]):
+        # the part of [t, t+dt] inside the motion window
+        a = max(t, wstart[w])
+        b = min(t + dt, wend[w])
+        tau = b - a
+        if tau > 0.0:
+            for c in range(3):
+                wpoint[w, c] += wvel[w, c] * tau
+                worigin[w, c] += wvel[w, c] * tau
+            ang = wang[w] * tau
+            if ang != 0.0:
+                ax, ay, az = waxis[w, 0], waxis[w, 1], waxis[w, 2]
+                r = _rodrigues(worigin[w, 0] - wpoint[w, 0], worigin[w, 1] - wpoint[w, 1],
+                               worigin[w, 2] - wpoint[w, 2], ax, ay, az, ang)
+                for c in range(3):
+                    worigin[w, c] = wpoint[w, c] + r[c]
+                for e in (we1, we2, we3):
+                    r = _rodrigues(e[w, 0], e[w, 1], e[w, 2], ax, ay, az, ang)
+                    for c in range(3):
+                        e[w, c] = r[c]
+        tn = t + dt
+        wactive[w] = 1 if (tn >= wstart[w] and tn < wend[w]) else 0
+
+
+@njit(cache=True)
+def check_state(n, pos, bad, row_overlap, max_overlap, lo, hi):
+    """First problem found: (status, particle, value); STATUS_OK when none."""
+    for i in range(n):
+        if bad[i]:
+            return STATUS_NAN, i, 0.0
+        for c in range(3):
+            p = pos[i, c]
+            if not math.isfinite(p):
+                return STATUS_NAN, i, p
+    worst = 0.0
+    wi = -1
+    for i in range(n):
+        if row_overlap[i] > worst:
+            worst = row_overlap[i]
+            wi = i
+    if worst > max_overlap:
+        return STATUS_OVERLAP, wi, worst
+    for i in range(n):
+        for c in range(3):
+            if pos[i, c] < lo[c] or pos[i, c] > hi[c]:
+                return STATUS_LOST, i, pos[i, c]
+    return STATUS_OK, -1, 0.0

@@ -1,0 +1,550 @@
+"""Run a :class:`demcal.Scene` with the CPU engine.
+
+>>> import numpy as np, demcal as dc
+>>> seed = dc.Material("seed", density=1000.0, youngs_modulus=1e7, poisson_ratio=0.3)
+>>> floor = dc.Material("steel", density=7800.0, youngs_modulus=2e11, poisson_ratio=0.3)
+>>> scene = dc.Scene()
+>>> scene.interaction(seed, floor, restitution=0.5, static_friction=0.3)
+>>> scene.add_plane(point=(0, 0, 0), normal=(0, 0, 1), material=floor)
+>>> scene.add_spheres([[0.0, 0.0, 0.002]], [1e-3], material=seed)
+>>> sim = dc.Simulation(scene)
+>>> sim.run(duration=0.2)
+>>> bool(abs(sim.state().positions[0, 2] - 1e-3) < 1e-5)   # resting on the floor
+True
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from demcal.contact.tables import build_pair_tables
+from demcal.contact.timestep import rayleigh_time_step
+from demcal.core.errors import ConfigError, SimulationDivergedError, TimeStepWarning, bad_value
+from demcal.core.rng import as_generator
+from demcal.engine import _advance, _cpu
+from demcal.engine.state import State
+from demcal.geometry.motion import Motion
+from demcal.scene.scene import Scene, WallGroup
+
+ROLLING_MODELS = {"none": _cpu.ROLLING_NONE, "standard": _cpu.ROLLING_STANDARD, "epsd": _cpu.ROLLING_EPSD}
+ON_LOST = ("error", "remove")
+HIST_COLS = 6  # tangential displacement (3) + rolling spring moment (3)
+
+
+@dataclass(frozen=True)
+class ContactOptions:
+    """Switches where EDEM is silent (physics.md §1.3, §2); defaults emulate EDEM.
+
+    clip_normal_force: clip the total normal force at 0 (changes restitution; default off).
+    coulomb_on_total: Coulomb limit mu_s |F_n| on the total normal force incl. damping
+        (open-code consensus, default) or on the elastic Hertz force only.
+    reduced_lever_arm: lever arm R - delta/2 (default) or R.
+    rolling_damping: EPSD viscous damping ratio eta_r (Ai et al. used 0.3).
+    """
+
+    clip_normal_force: bool = False
+    coulomb_on_total: bool = True
+    reduced_lever_arm: bool = True
+    rolling_damping: float = 0.3
+
+
+class Simulation:
+    """The CPU (Numba) DEM engine running one scene.
+
+    time_step: seconds; ``None`` picks ``time_step_fraction`` (default 0.2) of the Rayleigh
+        time step of the smallest particle of the softest particle material.
+    rolling_model: "standard" (EDEM type A constant torque), "epsd" (type C), or "none".
+    skin: neighbour-list skin (m); default 0.1 of the largest diameter.
+    max_overlap_fraction: stop when an overlap exceeds this fraction of the smaller radius.
+    on_lost: "error" or "remove" for particles that leave ``scene.domain``.
+    threads: Numba threads (default: all).
+    """
+
+    def __init__(self, scene: Scene, time_step: float | None = None, *, time_step_fraction: float = 0.2,
+                 rolling_model: str = "standard", skin: float | None = None,
+                 max_overlap_fraction: float = 0.25, on_lost: str = "error", threads: int | None = None,
+                 contact: ContactOptions | None = None):
+        if not isinstance(scene, Scene):
+            raise bad_value("scene", scene, "a demcal.Scene")
+        if rolling_model not in ROLLING_MODELS:
+            raise bad_value("rolling_model", rolling_model, f"one of {sorted(ROLLING_MODELS)}")
+        if on_lost not in ON_LOST:
+            raise bad_value("on_lost", on_lost, f"one of {ON_LOST}")
+        if not (0 < max_overlap_fraction <= 1):
+            raise bad_value("max_overlap_fraction", max_overlap_fraction, "0 < max_overlap_fraction <= 1")
+        if not (0 < time_step_fraction <= 1):
+            raise bad_value("time_step_fraction", time_step_fraction, "0 < time_step_fraction <= 1")
+        self.scene = scene
+        self.rolling_model = rolling_model
+        self.contact = contact or ContactOptions()
+        self.max_overlap_fraction = float(max_overlap_fraction)
+        self.on_lost = on_lost
+        self.threads = threads
+        self.time = 0.0
+        self.step_count = 0
+        self.rebuild_count = 0
+        self.removed: list[tuple[float, int, str]] = []
+        self._wall_s = 0.0
+        self._particle_steps = 0
+        self._records: list[tuple] = []
+
+        pairs = scene.resolved_pairs()
+        for (a, b), it in pairs.items():
+            if it.surface_energy > 0:
+                raise ConfigError(
+                    f"surface_energy = {it.surface_energy} for ({scene.materials[a].name!r}, "
+                    f"{scene.materials[b].name!r}) needs the JKR cohesion model, which this engine does not "
+                    "have yet; set surface_energy = 0")
+        t = build_pair_tables(scene.materials, pairs)
+        self._tables = (t.E_star, t.G_star, t.beta, t.static_friction, t.rolling_friction)
+        self._opts = (ROLLING_MODELS[rolling_model], float(self.contact.rolling_damping),
+                      bool(self.contact.clip_normal_force), bool(self.contact.coulomb_on_total),
+                      bool(self.contact.reduced_lever_arm))
+        self._gravity = scene.gravity.astype(np.float64).copy()
+
+        pos, rad, mat, vel, om = scene.particle_arrays()
+        self._factories = [_FactoryRun(f, scene) for f in scene.factories]
+        radii_all = [rad] + [fr.radii for fr in self._factories]
+        rad_all = np.concatenate(radii_all) if radii_all else rad
+        if rad_all.size == 0:
+            raise ConfigError("the scene has no particles: add spheres or a particle factory")
+        self._r_max = float(rad_all.max())
+        self.skin = float(skin) if skin is not None else 0.2 * self._r_max
+        if not (self.skin > 0):
+            raise bad_value("skin", skin, "skin > 0 m")
+        self._cell = 2.0 * self._r_max + self.skin
+
+        self.rayleigh_time_step = self._rayleigh(rad, mat)
+        if time_step is None:
+            self.time_step = time_step_fraction * self.rayleigh_time_step
+        else:
+            if not (time_step > 0 and math.isfinite(time_step)):
+                raise bad_value("time_step", time_step, "time_step > 0 s")
+            self.time_step = float(time_step)
+        frac = self.time_step / self.rayleigh_time_step
+        if frac > 0.4:
+            warnings.warn(f"time_step = {self.time_step:.3g} s is {100 * frac:.0f} % of the Rayleigh time "
+                          f"step {self.rayleigh_time_step:.3g} s; above 40 % contacts may be unstable — "
+                          "use a smaller time_step or time_step_fraction", TimeStepWarning, stacklevel=2)
+
+        self._setup_walls()
+        self._set_particles(pos, rad, mat, vel, om, np.arange(len(rad), dtype=np.int64))
+        self._next_id = len(rad)
+        self._domain = self._auto_domain() if scene.domain is None else np.asarray(scene.domain, float)
+        self._rebuild(None)
+        self._setup_forces()
+
+    # ------------------------------------------------------------------ set-up helpers
+    def _rayleigh(self, rad, mat) -> float:
+        best = math.inf
+        mats = [(mat, rad)] + [(np.full(len(fr.radii), fr.mat_id), fr.radii) for fr in self._factories]
+        for mids, radii in mats:
+            for m in np.unique(mids):
+                r = float(radii[mids == m].min())
+                for fr in self._factories:  # a factory's hard lower bound, even if not sampled
+                    if fr.mat_id == m and hasattr(fr.factory.size, "min_radius"):
+                        r = min(r, float(fr.factory.size.min_radius))
+                mm = self.scene.materials[int(m)]
+                best = min(best, rayleigh_time_step(r, mm.density, mm.shear_modulus, mm.poisson_ratio))
+        return best
+
+    def _setup_walls(self) -> None:
+        walls = self.scene.walls
+        nw = len(walls)
+        f = np.zeros
+        self._wkind = np.array([int(w.kind) for w in walls], dtype=np.int64)
+        self._worigin = np.array([w.origin for w in walls], dtype=float).reshape(nw, 3)
+        self._we1 = np.array([w.e1 for w in walls], dtype=float).reshape(nw, 3)
+        self._we2 = np.array([w.e2 for w in walls], dtype=float).reshape(nw, 3)
+        self._we3 = np.array([w.e3 for w in walls], dtype=float).reshape(nw, 3)
+        self._wparams = np.array([w.params for w in walls], dtype=float).reshape(nw, 3)
+        self._wmat = np.array([self.scene.material_index(w.material) for w in walls], dtype=np.int64)
+        self._wvel, self._waxis, self._wpoint = f((nw, 3)), f((nw, 3)), f((nw, 3))
+        self._wang, self._wstart, self._wend = f(nw), f(nw), f(nw)
+        self._wactive = np.zeros(nw, dtype=np.int64)
+        for k, w in enumerate(walls):
+            self._apply_motion(k, w.motion)
+
+    def _apply_motion(self, k: int, motion: Motion | None) -> None:
+        if motion is None:
+            motion = Motion(start=0.0, end=1e-300)
+        self._wvel[k] = motion.velocity
+        self._wang[k] = motion.angular_velocity
+        self._waxis[k] = motion.axis
+        self._wpoint[k] = self._worigin[k] if motion.axis_point is None else motion.axis_point
+        self._wstart[k] = motion.start
+        self._wend[k] = motion.end
+        self._wactive[k] = 1 if motion.start <= self.time < motion.end else 0
+
+    def set_motion(self, walls: WallGroup | int, motion: Motion | None) -> None:
+        """Replace the motion of a wall group from now on (times in ``motion`` are absolute)."""
+        idx = walls.indices if isinstance(walls, WallGroup) else (int(walls),)
+        for k in idx:
+            if not 0 <= k < len(self.scene.walls):
+                raise bad_value("walls", k, f"a wall index 0..{len(self.scene.walls) - 1}")
+            self._apply_motion(k, motion)
+
+    def wall_origin(self, walls: WallGroup | int) -> np.ndarray:
+        """Current reference point of the (first) wall of a group (m)."""
+        k = walls.indices[0] if isinstance(walls, WallGroup) else int(walls)
+        return self._worigin[k].copy()
+
+    def _set_particles(self, pos, rad, mat, vel, om, ids) -> None:
+        self._n = len(rad)
+        self._pos = np.ascontiguousarray(pos, dtype=np.float64)
+        self._vel = np.ascontiguousarray(vel, dtype=np.float64)
+        self._om = np.ascontiguousarray(om, dtype=np.float64)
+        self._rad = np.ascontiguousarray(rad, dtype=np.float64)
+        self._mat = np.ascontiguousarray(mat, dtype=np.int64)
+        self._ids = np.ascontiguousarray(ids, dtype=np.int64)
+        dens = np.array([m.density for m in self.scene.materials])[self._mat] if self._n else np.zeros(0)
+        self._mass = dens * (4.0 / 3.0) * np.pi * self._rad**3
+        self._inv_mass = 1.0 / self._mass
+        self._inv_inertia = 1.0 / (0.4 * self._mass * self._rad**2)
+        n, nw = self._n, len(self.scene.walls)
+        if not hasattr(self, "_force") or len(self._force) != n:
+            self._force = np.zeros((n, 3))
+            self._torque = np.zeros((n, 3))
+        self._whist = np.zeros((n, nw, HIST_COLS)) if not hasattr(self, "_whist") else self._whist
+        self._disp2 = np.zeros(n)
+        self._bad = np.zeros(n, dtype=np.int64)
+        self._row_overlap = np.zeros(n)
+        self._row_contacts = np.zeros(n, dtype=np.int64)
+
+    def _auto_domain(self) -> np.ndarray:
+        pts = [self._pos] if self._n else []
+        for fr in self._factories:
+            reg = fr.factory.region
+            if hasattr(reg, "lower"):
+                pts.append(np.array([reg.lower, reg.upper]))
+            else:
+                pts.append(reg.base + np.array([[-reg.radius] * 3, [reg.radius] * 3]))
+                pts.append(reg.base + reg.axis * reg.height + np.array([[-reg.radius] * 3, [reg.radius] * 3]))
+        for w in self.scene.walls:
+            if w.kind != 0:
+                ext = max(w.params) + 1e-9
+                pts.append(w.origin + np.array([[-ext] * 3, [ext] * 3]))
+        allp = np.concatenate(pts)
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+        size = np.maximum(hi - lo, 20 * self._r_max)
+        return np.array([lo - size, hi + size])
+
+    # ------------------------------------------------------------------ neighbour list
+    def _rebuild(self, old) -> None:
+        nb = _cpu.build_neighbours(self._pos, self._rad, self._n, self.skin, self._cell)
+        start, nj, rs, rk = nb
+        m = len(nj)
+        hist = np.zeros((m, HIST_COLS))
+        if old is not None and len(old[1]):
+            _cpu.transfer_history(self._n, old[0], old[1], old[2], start, nj, hist)
+        self._nb = (start, nj, rs, rk, hist, np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)))
+        self._pos_ref = self._pos.copy()
+        self.rebuild_count += 1
+
+    def _old_list(self):
+        return self._nb[0], self._nb[1], self._nb[4]
+
+    def _walls_tuple(self):
+        return (self._wkind, self._worigin, self._we1, self._we2, self._we3, self._wparams, self._wmat,
+                self._wvel, self._wang, self._waxis, self._wpoint, self._wstart, self._wend, self._wactive,
+                self._whist)
+
+    def _setup_forces(self) -> None:
+        if self._n == 0:
+            return
+        _advance.compute_forces(self._n, self._pos, self._vel, self._om, self._rad, self._mass, self._mat,
+                                self._force, self._torque, self._gravity, self._nb, self._walls_tuple(),
+                                self._tables, self._opts, 0.0, self._row_overlap, self._row_contacts)
+
+    # ------------------------------------------------------------------ particle changes
+    def _remove(self, keep: np.ndarray) -> None:
+        """Drop particles where ``keep`` is False, keeping every other contact history."""
+        start, nj, hist = self._old_list()
+        n = self._n
+        newidx = np.cumsum(keep) - 1
+        row = np.repeat(np.arange(n), np.diff(start))
+        ek = keep[row] & keep[nj]
+        new_rows = newidx[row[ek]]
+        new_j = newidx[nj[ek]].astype(np.int32)
+        counts = np.bincount(new_rows, minlength=int(keep.sum()))
+        new_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        old = (new_start, new_j, hist[ek])
+        self._whist = self._whist[keep]
+        f, t = self._force[keep], self._torque[keep]
+        self._set_particles(self._pos[keep], self._rad[keep], self._mat[keep], self._vel[keep],
+                            self._om[keep], self._ids[keep])
+        self._force, self._torque = f, t
+        self._rebuild(old)
+
+    def _append(self, pos, rad, mat, vel) -> None:
+        start, nj, hist = self._old_list()
+        k = len(rad)
+        old = (np.concatenate([start, np.full(k, start[-1])]), nj, hist)
+        nw = len(self.scene.walls)
+        self._whist = np.concatenate([self._whist, np.zeros((k, nw, HIST_COLS))])
+        ids = np.arange(self._next_id, self._next_id + k, dtype=np.int64)
+        self._next_id += k
+        f = np.concatenate([self._force, np.zeros((k, 3))])
+        t = np.concatenate([self._torque, np.zeros((k, 3))])
+        self._set_particles(np.concatenate([self._pos, pos]), np.concatenate([self._rad, rad]),
+                            np.concatenate([self._mat, mat]), np.concatenate([self._vel, vel]),
+                            np.concatenate([self._om, np.zeros((k, 3))]), np.concatenate([self._ids, ids]))
+        self._force, self._torque = f, t
+        self._rebuild(old)
+        # new particles need their forces before the next half-kick
+        self._setup_forces()
+
+    def _wall_overlaps(self, pos, rad) -> np.ndarray:
+        if len(self.scene.walls) == 0:
+            return np.full(len(rad), -np.inf)
+        ov = _cpu.wall_distances(self._wkind, self._worigin, self._we1, self._we2, self._we3,
+                                 self._wparams, pos, rad)
+        return ov.max(axis=1)
+
+    # ------------------------------------------------------------------ running
+    def run(self, duration: float | None = None, *, steps: int | None = None,
+            callback: Callable[[Simulation], bool | None] | None = None,
+            callback_interval: float | None = None, record_interval: float | None = None) -> None:
+        """Advance by ``duration`` seconds or ``steps`` steps; a later call continues.
+
+        callback(sim) is called every ``callback_interval`` seconds of simulated time (and at
+        the end); if it returns True the run stops there. ``record_interval`` (s) sets how
+        often energy and coordination number are recorded (see :meth:`history`).
+        """
+        if (duration is None) == (steps is None):
+            raise bad_value("duration", duration, "exactly one of duration (s) or steps")
+        if steps is None:
+            if not (duration >= 0 and math.isfinite(duration)):
+                raise bad_value("duration", duration, "duration >= 0 s")
+            steps = int(round(duration / self.time_step))
+        if steps < 0:
+            raise bad_value("steps", steps, "steps >= 0")
+        dt = self.time_step
+        cb_every = None if callback_interval is None else max(1, int(round(callback_interval / dt)))
+        rec_every = max(1, int(round(record_interval / dt))) if record_interval else None
+        if self.threads is not None:
+            import numba
+
+            numba.set_num_threads(int(self.threads))
+        target = self.step_count + steps
+        pending = False
+        if not self._records:
+            self._record()
+        t0 = _time.perf_counter()
+        while self.step_count < target:
+            self._run_factories()
+            chunk = target - self.step_count
+            for every in (cb_every, rec_every):
+                if every:
+                    chunk = min(chunk, every - self.step_count % every)
+            nxt = self._next_factory_step()
+            if nxt is not None and nxt > self.step_count:
+                chunk = min(chunk, nxt - self.step_count)
+            if self._n == 0:
+                self.step_count += chunk
+                self.time += chunk * dt
+                continue
+            done, t_new, status, idx, val = _advance.advance(
+                chunk, pending, self.time, dt, self._n, self._pos, self._vel, self._om, self._rad,
+                self._mass, self._inv_mass, self._inv_inertia, self._mat, self._force, self._torque,
+                self._gravity, self._pos_ref, self.skin, self._nb, self._walls_tuple(), self._tables,
+                self._opts, self._domain[0], self._domain[1], self.max_overlap_fraction, self._disp2,
+                self._bad, self._row_overlap, self._row_contacts)
+            self._particle_steps += done * self._n
+            self.step_count += done
+            self.time = self.step_count * dt
+            pending = False
+            if status == _cpu.STATUS_REBUILD:
+                self._rebuild(self._old_list())
+                pending = True
+                continue
+            if status != _cpu.STATUS_OK:
+                self._handle_guard(status, idx, val)
+                continue
+            if rec_every and self.step_count % rec_every == 0:
+                self._record()
+            if cb_every and self.step_count % cb_every == 0 and callback(self):
+                break
+        self._wall_s += _time.perf_counter() - t0
+        if pending:  # never leave a half step behind (cannot happen: rebuild always resumes)
+            raise RuntimeError("internal error: run ended with a pending step")
+        if callback is not None and (cb_every is None or self.step_count % cb_every):
+            callback(self)
+        self._record()
+
+    def _handle_guard(self, status, idx, val) -> None:
+        pid = int(self._ids[idx]) if idx >= 0 else -1
+        where = f"at t = {self.time:.6g} s (step {self.step_count})"
+        if status == _cpu.STATUS_NAN:
+            raise SimulationDivergedError(
+                f"particle {pid} got a non-finite position or velocity {where}: the run blew up; "
+                f"use a smaller time_step (now {self.time_step:.3g} s, "
+                f"{100 * self.time_step / self.rayleigh_time_step:.0f} % of the Rayleigh step)")
+        if status == _cpu.STATUS_OVERLAP:
+            raise SimulationDivergedError(
+                f"particle {pid} overlaps by {100 * val:.1f} % of its radius {where}, above the limit "
+                f"max_overlap_fraction = {self.max_overlap_fraction}: particles are interpenetrating — "
+                "use a smaller time_step, a stiffer material, lower impact speeds, or raise "
+                "max_overlap_fraction")
+        if status == _cpu.STATUS_LOST:
+            if self.on_lost == "error":
+                lo, hi = self._domain
+                raise SimulationDivergedError(
+                    f"particle {pid} left the domain {tuple(lo.round(4))}..{tuple(hi.round(4))} {where} "
+                    f"(position {self._pos[idx].round(5).tolist()}): close the geometry, enlarge "
+                    "Scene(domain=...), or use on_lost='remove'")
+            lo, hi = self._domain
+            keep = np.all((self._pos >= lo) & (self._pos <= hi), axis=1)
+            for k in np.flatnonzero(~keep):
+                self.removed.append((self.time, int(self._ids[k]), "left the domain"))
+            self._remove(keep)
+
+    # ------------------------------------------------------------------ factories
+    def _next_factory_step(self) -> int | None:
+        steps = [fr.next_step(self.time_step) for fr in self._factories if not fr.done]
+        return min(steps) if steps else None
+
+    def _run_factories(self) -> None:
+        for fr in self._factories:
+            if fr.done or fr.next_step(self.time_step) > self.step_count:
+                continue
+            due = fr.due(self.time)
+            radii = fr.radii[fr.inserted:fr.inserted + due]
+            if len(radii):
+                pos, ok = self._place(fr, radii)
+                if ok.any():
+                    k = int(ok.sum())
+                    # insert in planned order: the first accepted keep their planned radii
+                    r_ok = radii[ok]
+                    vel = np.tile(fr.factory.velocity, (k, 1))
+                    self._append(pos[ok], r_ok, np.full(k, fr.mat_id, dtype=np.int64), vel)
+                    # rejected radii move to the back of the queue of this factory
+                    rest = fr.radii[fr.inserted:]
+                    placed = np.zeros(len(rest), bool)
+                    placed[:len(radii)] = ok
+                    fr.radii = np.concatenate([fr.radii[:fr.inserted], rest[placed], rest[~placed]])
+                    fr.inserted += k
+            fr.events += 1
+
+    def _place(self, fr, radii):
+        rng = fr.rng
+        reg = fr.factory.region
+        pos = np.zeros((len(radii), 3))
+        ok = np.zeros(len(radii), bool)
+        lo_box = hi_box = None
+        for _ in range(fr.factory.max_attempts):
+            todo = np.flatnonzero(~ok)
+            if len(todo) == 0:
+                break
+            cand = reg.sample(radii[todo], rng)
+            good = self._wall_overlaps(cand, radii[todo]) < 0
+            if lo_box is None:
+                lo_box = cand.min(axis=0) - 2 * self._r_max
+                hi_box = cand.max(axis=0) + 2 * self._r_max
+            near = np.all((self._pos >= lo_box) & (self._pos <= hi_box), axis=1) if self._n else np.zeros(0, bool)
+            fixed_pos = np.concatenate([self._pos[near], pos[ok]])
+            fixed_rad = np.concatenate([self._rad[near], radii[ok]])
+            acc = _accept(cand, radii[todo], good, fixed_pos, fixed_rad)
+            pos[todo[acc]] = cand[acc]
+            ok[todo[acc]] = True
+        return pos, ok
+
+    @property
+    def factories_done(self) -> bool:
+        """True when every factory has created all its particles."""
+        return all(fr.done for fr in self._factories)
+
+    # ------------------------------------------------------------------ results
+    def _record(self) -> None:
+        s = self.state()
+        ke_t = 0.5 * float(np.sum(s.masses * np.sum(s.velocities**2, axis=1))) if s.count else 0.0
+        ke_r = s.kinetic_energy() - ke_t if s.count else 0.0
+        z = float(np.mean(self._row_contacts)) if s.count else 0.0
+        ov = float(self._row_overlap.max()) if s.count else 0.0
+        rec = (self.time, s.count, ke_t, ke_r, z, ov)
+        if self._records and self._records[-1][0] == self.time:
+            self._records[-1] = rec
+        else:
+            self._records.append(rec)
+
+    def history(self) -> dict[str, np.ndarray]:
+        """Recorded time series: time, particles, kinetic_energy_translational,
+        kinetic_energy_rotational (J), coordination_number (contacts per particle, walls
+        included), max_overlap_fraction."""
+        a = np.array(self._records, dtype=float).reshape(-1, 6)
+        keys = ("time", "particles", "kinetic_energy_translational", "kinetic_energy_rotational",
+                "coordination_number", "max_overlap_fraction")
+        return {k: a[:, i] for i, k in enumerate(keys)}
+
+    def state(self) -> State:
+        """A copy of the current state."""
+        return State(time=self.time, positions=self._pos.copy(), velocities=self._vel.copy(),
+                     angular_velocities=self._om.copy(), radii=self._rad.copy(), masses=self._mass.copy(),
+                     material_ids=self._mat.copy(), ids=self._ids.copy(), forces=self._force.copy(),
+                     torques=self._torque.copy(), contacts=self._row_contacts.copy())
+
+    def contact_forces(self) -> dict[str, np.ndarray]:
+        """Particle-particle contacts now: i, j (indices into state arrays), force on i (N)."""
+        start, nj = self._nb[0], self._nb[1]
+        pf = self._nb[5]
+        row = np.repeat(np.arange(self._n), np.diff(start))
+        active = np.any(pf != 0.0, axis=1)
+        return {"i": row[active], "j": nj[active].astype(np.int64), "force": pf[active].copy()}
+
+    @property
+    def stats(self) -> dict:
+        """Work done so far: steps, wall time (s), particle-steps per second, rebuilds."""
+        return {"steps": self.step_count, "wall_time_s": self._wall_s, "particle_steps": self._particle_steps,
+                "particle_steps_per_s": self._particle_steps / self._wall_s if self._wall_s > 0 else 0.0,
+                "rebuilds": self.rebuild_count, "particles": self._n, "time_step_s": self.time_step}
+
+
+def _accept(cand, crad, good, fixed_pos, fixed_rad):
+    return _cpu_accept(np.ascontiguousarray(cand), np.ascontiguousarray(crad), good.astype(np.int64),
+                       np.ascontiguousarray(fixed_pos), np.ascontiguousarray(fixed_rad))
+
+
+from demcal.engine._insert import accept_candidates as _cpu_accept  # noqa: E402
+
+
+class _FactoryRun:
+    """Bookkeeping of one factory during a run."""
+
+    def __init__(self, factory, scene: Scene):
+        self.factory = factory
+        self.mat_id = scene.material_index(factory.material)
+        density = scene.materials[self.mat_id].density
+        self.radii = factory.planned_radii(density)
+        mass = float(np.sum(density * 4 / 3 * np.pi * self.radii**3))
+        self.fill = factory.fill_time(density, len(self.radii), mass)
+        self.interval = factory.interval or (self.fill / 100.0 if self.fill > 0 else math.inf)
+        self.rng = as_generator(np.random.SeedSequence([factory.seed, 7919]))
+        self.inserted = 0
+        self.events = 0
+
+    @property
+    def done(self) -> bool:
+        return self.inserted >= len(self.radii)
+
+    def event_time(self, k: int) -> float:
+        return self.factory.start + (k * self.interval if math.isfinite(self.interval) else 0.0)
+
+    def next_step(self, dt: float) -> int:
+        if self.events > 0 and not math.isfinite(self.interval):
+            # all-at-once factory that could not place everything: retry every 1000 steps
+            return int(math.ceil(self.factory.start / dt)) + 1000 * self.events
+        return int(math.ceil(self.event_time(self.events) / dt - 1e-9))
+
+    def due(self, t: float) -> int:
+        n = len(self.radii)
+        if self.fill <= 0:
+            target = n
+        else:
+            target = int(math.ceil(n * min(1.0, (t - self.factory.start + self.interval) / self.fill)))
+        return max(0, min(n, target) - self.inserted)

@@ -1,0 +1,241 @@
+"""A scene: materials, the pair table, particles, walls with motion, factories, gravity.
+
+A scene is a description; :class:`demcal.engine.Simulation` runs it. Every pair of materials
+that can meet must be given with :meth:`Scene.interaction`, unless ``mixing_rule`` names a
+rule that fills a missing cross pair from the two like pairs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from demcal.core.errors import ConfigError, bad_value
+from demcal.geometry import primitives as prim
+from demcal.geometry.motion import Motion
+from demcal.materials.params import MIXING_RULES, Interaction, Material, mix_interactions
+from demcal.particles.factory import ParticleFactory
+
+
+@dataclass(frozen=True)
+class WallGroup:
+    """Handle to the walls one ``add_*`` call created (a cylinder with caps is several)."""
+
+    indices: tuple[int, ...]
+    name: str
+
+
+class Scene:
+    """Everything one simulation needs, in SI units.
+
+    >>> import demcal as dc
+    >>> seed = dc.Material("seed", density=1000.0, youngs_modulus=1e7)
+    >>> s = dc.Scene()
+    >>> s.interaction(seed, seed, restitution=0.5, static_friction=0.3)
+    >>> s.add_spheres([[0, 0, 0.01]], [1e-3], material=seed)
+    >>> s.particle_count
+    1
+    """
+
+    def __init__(self, gravity=(0.0, 0.0, -9.81), *, domain=None, mixing_rule: str | None = None):
+        g = np.asarray(gravity, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise bad_value("gravity", gravity, "three finite numbers (m/s^2)")
+        self.gravity = g
+        if mixing_rule is not None and mixing_rule not in MIXING_RULES:
+            raise bad_value("mixing_rule", mixing_rule, f"None or one of {sorted(MIXING_RULES)}")
+        self.mixing_rule = mixing_rule
+        self.domain = None if domain is None else self._check_domain(domain)
+        self.materials: list[Material] = []
+        self._pairs: dict[tuple[int, int], Interaction] = {}
+        self.walls: list[prim.Wall] = []
+        self.wall_groups: list[WallGroup] = []
+        self._pos: list[np.ndarray] = []
+        self._rad: list[np.ndarray] = []
+        self._mat: list[np.ndarray] = []
+        self._vel: list[np.ndarray] = []
+        self._omega: list[np.ndarray] = []
+        self.factories: list[ParticleFactory] = []
+
+    # --- materials -------------------------------------------------------------------
+    @staticmethod
+    def _check_domain(domain):
+        d = np.asarray(domain, dtype=float)
+        if d.shape != (2, 3) or not np.all(np.isfinite(d)) or np.any(d[1] <= d[0]):
+            raise bad_value("domain", domain, "((xmin, ymin, zmin), (xmax, ymax, zmax)) with max > min")
+        return d
+
+    def material_index(self, material: Material) -> int:
+        """Index of ``material``, registering it on first use."""
+        if not isinstance(material, Material):
+            raise bad_value("material", material, "a demcal.Material")
+        for k, m in enumerate(self.materials):
+            if m.name == material.name:
+                if m != material:
+                    raise ConfigError(
+                        f"material name {material.name!r} is used for two different materials; "
+                        "give each material its own name"
+                    )
+                return k
+        self.materials.append(material)
+        return len(self.materials) - 1
+
+    def interaction(self, a: Material, b: Material, *, restitution: float, static_friction: float,
+                    rolling_friction: float = 0.0, surface_energy: float = 0.0) -> None:
+        """Set the contact properties of the pair (a, b) (order does not matter)."""
+        ia, ib = self.material_index(a), self.material_index(b)
+        self._pairs[(min(ia, ib), max(ia, ib))] = Interaction(
+            restitution=restitution, static_friction=static_friction,
+            rolling_friction=rolling_friction, surface_energy=surface_energy)
+
+    def pair(self, a: int, b: int) -> Interaction:
+        """The interaction of materials a and b (indices), mixing if allowed."""
+        key = (min(a, b), max(a, b))
+        if key in self._pairs:
+            return self._pairs[key]
+        names = f"({self.materials[a].name!r}, {self.materials[b].name!r})"
+        if self.mixing_rule is None:
+            raise ConfigError(
+                f"no interaction given for the material pair {names}: call "
+                "scene.interaction(a, b, restitution=..., static_friction=..., rolling_friction=...) "
+                f"or choose a mixing_rule from {sorted(MIXING_RULES)}")
+        la, lb = (a, a), (b, b)
+        if la not in self._pairs or lb not in self._pairs:
+            raise ConfigError(f"mixing rule {self.mixing_rule!r} needs both like pairs to fill {names}")
+        return mix_interactions(self._pairs[la], self._pairs[lb], self.mixing_rule)
+
+    def resolved_pairs(self) -> dict[tuple[int, int], Interaction]:
+        """Every pair that can meet (particle-particle, particle-wall), resolved or an error."""
+        particle_mats = sorted({int(m) for arr in self._mat for m in np.unique(arr)}
+                               | {self.material_index(f.material) for f in self.factories})
+        wall_mats = sorted({self.material_index(w.material) for w in self.walls})
+        out = {}
+        for i, a in enumerate(particle_mats):
+            for b in particle_mats[i:]:
+                out[(a, b)] = self.pair(a, b)
+            for b in wall_mats:
+                out[(min(a, b), max(a, b))] = self.pair(a, b)
+        return out
+
+    # --- particles -------------------------------------------------------------------
+    def add_spheres(self, positions, radii, material: Material, velocities=None, angular_velocities=None) -> None:
+        """Add spheres at ``positions`` (n, 3) m with ``radii`` (n,) m."""
+        pos = np.atleast_2d(np.asarray(positions, dtype=float))
+        n = len(pos)
+        if pos.shape != (n, 3) or not np.all(np.isfinite(pos)):
+            raise bad_value("positions", f"array of shape {pos.shape}", "finite (n, 3) positions in m")
+        rad = np.broadcast_to(np.asarray(radii, dtype=float), (n,)).copy()
+        bad = ~(np.isfinite(rad) & (rad > 0))
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise bad_value(f"radii[{k}]", float(rad[k]), "radius > 0 m")
+        vel = self._vec_array("velocities", velocities, n)
+        om = self._vec_array("angular_velocities", angular_velocities, n)
+        mid = self.material_index(material)
+        self._pos.append(pos.copy())
+        self._rad.append(rad)
+        self._mat.append(np.full(n, mid, dtype=np.int32))
+        self._vel.append(vel)
+        self._omega.append(om)
+
+    @staticmethod
+    def _vec_array(name, value, n):
+        if value is None:
+            return np.zeros((n, 3))
+        a = np.atleast_2d(np.asarray(value, dtype=float))
+        if a.shape != (n, 3) or not np.all(np.isfinite(a)):
+            raise bad_value(name, f"array of shape {a.shape}", f"finite ({n}, 3) values or None")
+        return a.copy()
+
+    def add_factory(self, factory: ParticleFactory) -> None:
+        """Create particles during the run (see :class:`demcal.ParticleFactory`)."""
+        if not isinstance(factory, ParticleFactory):
+            raise bad_value("factory", factory, "a demcal.ParticleFactory")
+        self.material_index(factory.material)
+        self.factories.append(factory)
+
+    @property
+    def particle_count(self) -> int:
+        """Particles given explicitly (factories add more during the run)."""
+        return int(sum(len(p) for p in self._pos))
+
+    def particle_arrays(self):
+        """(positions, radii, material_ids, velocities, angular_velocities) stacked."""
+        if not self._pos:
+            z = np.zeros((0, 3))
+            return z, np.zeros(0), np.zeros(0, np.int32), z.copy(), z.copy()
+        return (np.concatenate(self._pos), np.concatenate(self._rad), np.concatenate(self._mat),
+                np.concatenate(self._vel), np.concatenate(self._omega))
+
+    # --- walls -----------------------------------------------------------------------
+    def _add(self, walls: list[prim.Wall], name: str) -> WallGroup:
+        for w in walls:
+            self.material_index(w.material)
+        start = len(self.walls)
+        self.walls.extend(walls)
+        g = WallGroup(tuple(range(start, len(self.walls))), name)
+        self.wall_groups.append(g)
+        return g
+
+    def add_plane(self, point, normal, material: Material, motion: Motion | None = None, name="plane") -> WallGroup:
+        """Infinite one-sided plane; particles stay on the ``normal`` side."""
+        return self._add([prim.Plane(point, normal, material, motion, name)], name)
+
+    def add_plate(self, center, normal, half_size, material: Material, *, direction=None,
+                  motion: Motion | None = None, name="plate") -> WallGroup:
+        """Finite rectangular plate (two-sided), half-sizes (a, b) in m."""
+        return self._add([prim.Plate(center, normal, half_size, material, direction=direction,
+                                     motion=motion, name=name)], name)
+
+    def add_disc(self, center, normal, radius, material: Material, *, inner_radius=0.0,
+                 motion: Motion | None = None, name="disc") -> WallGroup:
+        """Flat disc or annulus (two-sided)."""
+        return self._add([prim.Disc(center, normal, radius, material, inner_radius=inner_radius,
+                                    motion=motion, name=name)], name)
+
+    def add_cylinder(self, base, axis, radius, height, material: Material, *, closed_bottom=False,
+                     closed_top=False, motion: Motion | None = None, name="cylinder") -> WallGroup:
+        """Finite cylinder shell (inner and outer side), optionally closed by end discs."""
+        return self.add_cone(base, axis, radius, radius, height, material, closed_bottom=closed_bottom,
+                             closed_top=closed_top, motion=motion, name=name)
+
+    def add_cone(self, base, axis, radius_bottom, radius_top, height, material: Material, *,
+                 closed_bottom=False, closed_top=False, motion: Motion | None = None, name="cone") -> WallGroup:
+        """Cone frustum shell (a funnel when radius_bottom < radius_top)."""
+        f = prim.Frustum(base, axis, radius_bottom, radius_top, height, material, motion=motion, name=name)
+        walls = [f]
+        if closed_bottom:
+            walls.append(prim.Disc(f.origin, f.e3, radius_bottom, material, motion=motion, name=f"{name}.bottom"))
+        if closed_top:
+            walls.append(prim.Disc(f.origin + height * f.e3, f.e3, radius_top, material, motion=motion,
+                                   name=f"{name}.top"))
+        return self._add(walls, name)
+
+    def add_box(self, lower, upper, material: Material, *, open_faces=("+z",), motion: Motion | None = None,
+                name="box") -> WallGroup:
+        """Axis-aligned box of plates; ``open_faces`` from {'-x','+x','-y','+y','-z','+z'}."""
+        lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+        if lo.shape != (3,) or hi.shape != (3,) or np.any(hi <= lo):
+            raise bad_value("upper", upper, "a box corner above lower on every axis")
+        allowed = {"-x", "+x", "-y", "+y", "-z", "+z"}
+        bad = set(open_faces) - allowed
+        if bad:
+            raise bad_value("open_faces", tuple(open_faces), f"a subset of {sorted(allowed)}")
+        c, h = (lo + hi) / 2, (hi - lo) / 2
+        walls = []
+        for ax, s in ((0, "x"), (1, "y"), (2, "z")):
+            others = [k for k in range(3) if k != ax]
+            for sign in (-1, 1):
+                face = ("+" if sign > 0 else "-") + s
+                if face in open_faces:
+                    continue
+                center = c.copy()
+                center[ax] += sign * h[ax]
+                normal = np.zeros(3)
+                normal[ax] = 1.0
+                direction = np.zeros(3)
+                direction[others[0]] = 1.0
+                walls.append(prim.Plate(center, normal, (h[others[0]], h[others[1]]), material,
+                                        direction=direction, motion=motion, name=f"{name}{face}"))
+        return self._add(walls, name)
