@@ -39,7 +39,8 @@ def build_pair_tables(materials: list[Material], pairs: dict[tuple[int, int], In
     for a, ma in enumerate(materials):
         for b, mb in enumerate(materials):
             E[a, b] = laws.effective_modulus(ma.youngs_modulus, ma.poisson_ratio, mb.youngs_modulus, mb.poisson_ratio)
-            G[a, b] = laws.effective_shear_modulus(ma.shear_modulus, ma.poisson_ratio, mb.shear_modulus, mb.poisson_ratio)
+            G[a, b] = laws.effective_shear_modulus(ma.shear_modulus, ma.poisson_ratio,
+                                                   mb.shear_modulus, mb.poisson_ratio)
     for (a, b), it in pairs.items():
         for i, j in ((a, b), (b, a)):
             beta[i, j] = laws.damping_ratio_from_restitution(it.restitution)

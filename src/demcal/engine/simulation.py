@@ -27,7 +27,7 @@ from demcal.contact.tables import build_pair_tables
 from demcal.contact.timestep import rayleigh_time_step
 from demcal.core.errors import ConfigError, SimulationDivergedError, TimeStepWarning, bad_value
 from demcal.core.rng import as_generator
-from demcal.engine import _advance, _cpu
+from demcal.engine import _cpu
 from demcal.engine.state import State
 from demcal.geometry.motion import Motion
 from demcal.scene.scene import Scene, WallGroup
@@ -258,7 +258,7 @@ class Simulation:
     def _setup_forces(self) -> None:
         if self._n == 0:
             return
-        _advance.compute_forces(self._n, self._pos, self._vel, self._om, self._rad, self._mass, self._mat,
+        _cpu.compute_forces(self._n, self._pos, self._vel, self._om, self._rad, self._mass, self._mat,
                                 self._force, self._torque, self._gravity, self._nb, self._walls_tuple(),
                                 self._tables, self._opts, 0.0, self._row_overlap, self._row_contacts)
 
@@ -350,7 +350,7 @@ class Simulation:
                 self.step_count += chunk
                 self.time += chunk * dt
                 continue
-            done, t_new, status, idx, val = _advance.advance(
+            done, t_new, status, idx, val = _cpu.advance(
                 chunk, pending, self.time, dt, self._n, self._pos, self._vel, self._om, self._rad,
                 self._mass, self._inv_mass, self._inv_inertia, self._mat, self._force, self._torque,
                 self._gravity, self._pos_ref, self.skin, self._nb, self._walls_tuple(), self._tables,
