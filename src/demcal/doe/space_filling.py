@@ -27,7 +27,8 @@ def latin_hypercube(
     space = as_space(factors)
     if n_runs < 2:
         raise bad_value("n_runs", n_runs, "an integer >= 2")
-    u = pyDOE3.lhs(len(space), samples=n_runs, criterion=criterion, random_state=seed)
+    u = pyDOE3.lhs(len(space), samples=n_runs, criterion=criterion,
+                   seed=np.random.default_rng(seed))
     return Design(space, 2.0 * u - 1.0, ("space-filling",) * n_runs, "latin-hypercube", seed=seed)
 
 
