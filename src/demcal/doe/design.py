@@ -142,7 +142,9 @@ class Design:
         df = self.to_frame()
         if responses is not None:
             df = pd.concat([df, responses.reset_index(drop=True)], axis=1)
-        text = _MARK + json.dumps(self.metadata(), default=float) + "\n" + df.to_csv(index=False)
+        # 12 significant digits: coded -> actual round-off (0.0010000000000000009) stays out.
+        body = df.to_csv(index=False, float_format="%.12g")
+        text = _MARK + json.dumps(self.metadata(), default=float) + "\n" + body
         return atomic_write_text(path, text)
 
 
