@@ -232,7 +232,8 @@ class Simulation:
                 pts.append(w.origin + np.array([[-ext] * 3, [ext] * 3]))
         allp = np.concatenate(pts)
         lo, hi = allp.min(axis=0), allp.max(axis=0)
-        size = np.maximum(hi - lo, 20 * self._r_max)
+        # generous: the guard is for escaping particles, not for ordinary run-out on a floor
+        size = np.maximum(hi - lo, max(0.25, 100 * self._r_max))
         return np.array([lo - size, hi + size])
 
     # ------------------------------------------------------------------ neighbour list
@@ -396,7 +397,7 @@ class Simulation:
             if self.on_lost == "error":
                 lo, hi = self._domain
                 raise SimulationDivergedError(
-                    f"particle {pid} left the domain {tuple(lo.round(4))}..{tuple(hi.round(4))} {where} "
+                    f"particle {pid} left the domain {lo.round(4).tolist()}..{hi.round(4).tolist()} {where} "
                     f"(position {self._pos[idx].round(5).tolist()}): close the geometry, enlarge "
                     "Scene(domain=...), or use on_lost='remove'")
             lo, hi = self._domain

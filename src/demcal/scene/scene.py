@@ -106,14 +106,24 @@ class Scene:
         return mix_interactions(self._pairs[la], self._pairs[lb], self.mixing_rule)
 
     def resolved_pairs(self) -> dict[tuple[int, int], Interaction]:
-        """Every pair that can meet (particle-particle, particle-wall), resolved or an error."""
-        particle_mats = sorted({int(m) for arr in self._mat for m in np.unique(arr)}
-                               | {self.material_index(f.material) for f in self.factories})
+        """Every pair that can meet (particle-particle, particle-wall), resolved or an error.
+
+        A like pair is needed only where two particles of that material can exist.
+        """
+        counts: dict[int, int] = {}
+        for arr in self._mat:
+            for m, c in zip(*np.unique(arr, return_counts=True), strict=True):
+                counts[int(m)] = counts.get(int(m), 0) + int(c)
+        for f in self.factories:
+            k = self.material_index(f.material)
+            counts[k] = counts.get(k, 0) + 2  # a factory creates several (count or mass)
+        particle_mats = sorted(counts)
         wall_mats = sorted({self.material_index(w.material) for w in self.walls})
         out = {}
         for i, a in enumerate(particle_mats):
             for b in particle_mats[i:]:
-                out[(a, b)] = self.pair(a, b)
+                if a != b or counts[a] > 1:
+                    out[(a, b)] = self.pair(a, b)
             for b in wall_mats:
                 out[(min(a, b), max(a, b))] = self.pair(a, b)
         return out
