@@ -78,3 +78,13 @@ def test_screening_rejects_three_level_runs():
 def test_equation_rejects_non_finite_coefficient():
     with pytest.raises(ConfigError, match="not finite"):
         Equation(SPACE, {"Intercept": 1.0, "A": float("nan")})
+
+
+def test_leverage_one_warns_instead_of_silent_nan():
+    from demcal.core.errors import DemcalWarning
+
+    # four levels, the last one not replicated: a cubic passes through it whatever it measures
+    df = pd.DataFrame({"A": [-1, -1, 0, 0, 1, 1, 2.0], "y": [1, 1.2, 2, 2.1, 2.5, 2.7, 5.0]})
+    fit = fit_response_surface(df, "y", space=FactorSpace([Factor("A", -1, 1)]), model="cubic")
+    with pytest.warns(DemcalWarning, match=r"run\(s\) \[7\] have leverage 1"):
+        assert np.isnan(fit.fit_statistics["Predicted R²"])

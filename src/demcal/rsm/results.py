@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pandas as pd
 import statsmodels.api as sm
 from scipy import stats
 
+from demcal.core.errors import DemcalWarning
 from demcal.doe.factors import FactorSpace
 from demcal.rsm.equation import Equation, Polynomial, as_matrix
 from demcal.rsm.terms import model_matrix, term_name
@@ -130,8 +132,14 @@ class ResponseSurface:
     @property
     def press(self) -> float:
         h = self.leverage
-        if np.any(h >= 1 - 1e-12):
-            return math.nan  # a run with leverage 1: its deletion residual is undefined
+        if np.any(h >= 1 - 1e-9):
+            rows = (np.nonzero(h >= 1 - 1e-9)[0] + 1).tolist()
+            warnings.warn(
+                f"{self.name}: run(s) {rows} have leverage 1 (the model passes through them "
+                "whatever they measure): PRESS and Predicted R² are undefined (NaN)",
+                DemcalWarning, stacklevel=2,
+            )
+            return math.nan
         return float(((self.residuals / (1 - h)) ** 2).sum())
 
     @property
