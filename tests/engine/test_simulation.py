@@ -130,3 +130,21 @@ def test_callback_can_stop_the_run():
     sim = dc.Simulation(s)
     sim.run(duration=1.0, callback=lambda sm: sm.time > 0.05, callback_interval=0.01)
     assert 0.05 < sim.time < 0.07
+
+
+def test_snapshots_vtk_npz_and_series(tmp_path):
+    from demcal.engine.output import read_npz, read_vtk
+
+    s, _, _ = _scene(n=3)
+    sim = dc.Simulation(s)
+    sim.run(duration=0.05, output_dir=tmp_path, output_interval=0.01)
+    vtps = sorted(tmp_path.glob("particles_*.vtp"))
+    assert len(vtps) == 6  # t = 0 and every 0.01 s
+    poly = read_vtk(vtps[-1])
+    st = sim.state()
+    assert np.allclose(poly.points, st.positions)
+    assert np.allclose(poly.point_data["radius"], st.radii)
+    arrays = read_npz(sorted(tmp_path.glob("state_*.npz"))[-1])
+    assert np.array_equal(arrays["positions"], st.positions)
+    assert len(arrays["contact_i"]) == 2  # the stack of three touches twice
+    assert (tmp_path / "particles.pvd").read_text().count("<DataSet") == 6

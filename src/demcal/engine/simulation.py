@@ -20,6 +20,7 @@ import time as _time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -93,6 +94,7 @@ class Simulation:
         self._wall_s = 0.0
         self._particle_steps = 0
         self._records: list[tuple] = []
+        self._snapshots: list[tuple[float, str]] = []
 
         pairs = scene.resolved_pairs()
         for (a, b), it in pairs.items():
@@ -220,12 +222,7 @@ class Simulation:
     def _auto_domain(self) -> np.ndarray:
         pts = [self._pos] if self._n else []
         for fr in self._factories:
-            reg = fr.factory.region
-            if hasattr(reg, "lower"):
-                pts.append(np.array([reg.lower, reg.upper]))
-            else:
-                pts.append(reg.base + np.array([[-reg.radius] * 3, [reg.radius] * 3]))
-                pts.append(reg.base + reg.axis * reg.height + np.array([[-reg.radius] * 3, [reg.radius] * 3]))
+            pts.append(np.array(_region_box(fr.factory.region)))
         for w in self.scene.walls:
             if w.kind != 0:
                 ext = max(w.params) + 1e-9
@@ -311,12 +308,15 @@ class Simulation:
     # ------------------------------------------------------------------ running
     def run(self, duration: float | None = None, *, steps: int | None = None,
             callback: Callable[[Simulation], bool | None] | None = None,
-            callback_interval: float | None = None, record_interval: float | None = None) -> None:
+            callback_interval: float | None = None, record_interval: float | None = None,
+            output_dir=None, output_interval: float | None = None) -> None:
         """Advance by ``duration`` seconds or ``steps`` steps; a later call continues.
 
         callback(sim) is called every ``callback_interval`` seconds of simulated time (and at
         the end); if it returns True the run stops there. ``record_interval`` (s) sets how
         often energy and coordination number are recorded (see :meth:`history`).
+        ``output_dir`` with ``output_interval`` (s) writes snapshots (:meth:`save_snapshot`)
+        during the run and a ParaView series ``particles.pvd`` that opens them as one.
         """
         if (duration is None) == (steps is None):
             raise bad_value("duration", duration, "exactly one of duration (s) or steps")
@@ -329,6 +329,11 @@ class Simulation:
         dt = self.time_step
         cb_every = None if callback_interval is None else max(1, int(round(callback_interval / dt)))
         rec_every = max(1, int(round(record_interval / dt))) if record_interval else None
+        out_every = None
+        if output_dir is not None:
+            out_every = max(1, int(round(output_interval / dt))) if output_interval else steps or 1
+            if not self._snapshots:
+                self.save_snapshot(output_dir)
         if self.threads is not None:
             import numba
 
@@ -341,7 +346,7 @@ class Simulation:
         while self.step_count < target:
             self._run_factories()
             chunk = target - self.step_count
-            for every in (cb_every, rec_every):
+            for every in (cb_every, rec_every, out_every):
                 if every:
                     chunk = min(chunk, every - self.step_count % every)
             nxt = self._next_factory_step()
@@ -370,6 +375,8 @@ class Simulation:
                 continue
             if rec_every and self.step_count % rec_every == 0:
                 self._record()
+            if out_every and self.step_count % out_every == 0:
+                self.save_snapshot(output_dir)
             if cb_every and self.step_count % cb_every == 0 and callback(self):
                 break
         self._wall_s += _time.perf_counter() - t0
@@ -438,17 +445,15 @@ class Simulation:
         reg = fr.factory.region
         pos = np.zeros((len(radii), 3))
         ok = np.zeros(len(radii), bool)
-        lo_box = hi_box = None
+        lo_box, hi_box = _region_box(reg)
+        lo_box, hi_box = lo_box - 2 * self._r_max, hi_box + 2 * self._r_max
+        near = np.all((self._pos >= lo_box) & (self._pos <= hi_box), axis=1) if self._n else np.zeros(0, bool)
         for _ in range(fr.factory.max_attempts):
             todo = np.flatnonzero(~ok)
             if len(todo) == 0:
                 break
             cand = reg.sample(radii[todo], rng)
             good = self._wall_overlaps(cand, radii[todo]) < 0
-            if lo_box is None:
-                lo_box = cand.min(axis=0) - 2 * self._r_max
-                hi_box = cand.max(axis=0) + 2 * self._r_max
-            near = np.all((self._pos >= lo_box) & (self._pos <= hi_box), axis=1) if self._n else np.zeros(0, bool)
             fixed_pos = np.concatenate([self._pos[near], pos[ok]])
             fixed_rad = np.concatenate([self._rad[near], radii[ok]])
             acc = _accept(cand, radii[todo], good, fixed_pos, fixed_rad)
@@ -490,6 +495,39 @@ class Simulation:
                      material_ids=self._mat.copy(), ids=self._ids.copy(), forces=self._force.copy(),
                      torques=self._torque.copy(), contacts=self._row_contacts.copy())
 
+    def save_snapshot(self, folder, *, vtk: bool = True, npz: bool = True) -> dict[str, Path]:
+        """Write the current state to ``folder``: particles (.vtp, radius/velocity/omega/
+        material/force arrays for ParaView), the contact network (.vtp lines with forces) and
+        a compact .npz of every state array. Files are named by step and written atomically.
+        """
+        from demcal.engine import output
+
+        folder = Path(folder)
+        tag = f"{self.step_count:09d}"
+        st = self.state()
+        paths: dict[str, Path] = {}
+        if vtk:
+            paths["particles"] = output.write_vtk(
+                folder / f"particles_{tag}.vtp", positions=st.positions, radii=st.radii,
+                velocities=st.velocities, angular_velocities=st.angular_velocities,
+                material_ids=st.material_ids, forces=st.forces, time=st.time,
+                point_data={"id": st.ids, "contacts": st.contacts})
+            c = self.contact_forces()
+            paths["contacts"] = output.write_contacts_vtk(
+                folder / f"contacts_{tag}.vtp", points_i=st.positions[c["i"]], points_j=st.positions[c["j"]],
+                forces=c["force"], time=st.time)
+            if not self._snapshots or self._snapshots[-1][0] != st.time:
+                self._snapshots.append((st.time, paths["particles"].name))
+            output.write_series_pvd(folder / "particles.pvd", self._snapshots)
+        if npz:
+            c = self.contact_forces()
+            paths["arrays"] = output.write_npz(
+                folder / f"state_{tag}.npz", time=np.array(st.time), positions=st.positions,
+                velocities=st.velocities, angular_velocities=st.angular_velocities, radii=st.radii,
+                material_ids=st.material_ids, ids=st.ids, forces=st.forces, torques=st.torques,
+                contact_i=c["i"], contact_j=c["j"], contact_force=c["force"])
+        return paths
+
     def contact_forces(self) -> dict[str, np.ndarray]:
         """Particle-particle contacts now: i, j (indices into state arrays), force on i (N)."""
         start, nj = self._nb[0], self._nb[1]
@@ -504,6 +542,14 @@ class Simulation:
         return {"steps": self.step_count, "wall_time_s": self._wall_s, "particle_steps": self._particle_steps,
                 "particle_steps_per_s": self._particle_steps / self._wall_s if self._wall_s > 0 else 0.0,
                 "rebuilds": self.rebuild_count, "particles": self._n, "time_step_s": self.time_step}
+
+
+def _region_box(reg) -> tuple[np.ndarray, np.ndarray]:
+    """Axis-aligned bounds of a factory region."""
+    if hasattr(reg, "lower"):
+        return np.asarray(reg.lower, float), np.asarray(reg.upper, float)
+    ends = np.array([reg.base, reg.base + reg.axis * reg.height])
+    return ends.min(axis=0) - reg.radius, ends.max(axis=0) + reg.radius
 
 
 def _accept(cand, crad, good, fixed_pos, fixed_rad):
