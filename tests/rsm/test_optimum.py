@@ -76,7 +76,7 @@ def test_three_plates_at_once_with_importance(seed002_fits, targets):
     def miss(imp1):
         goals = {r: Goal("target", 10.0, 27.0, target=targets.loc[r, "measured_angle"],
                          importance=imp1 if r == "alpha1" else 1) for r in models}
-        best = optimize(models, goals, n_starts=12, seed=3)[0]
+        best = optimize(models, goals, n_starts=8, seed=3)[0]
         assert 0.9 < best.desirability < 1
         return abs(best.predictions["alpha1"] - targets.loc["alpha1", "measured_angle"])
 

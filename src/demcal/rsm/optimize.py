@@ -158,7 +158,7 @@ def _warn_unreachable(models, goals, lo, hi, seed) -> None:
             )
 
 
-def reachable_range(model, *, lo=None, hi=None, seed: int | None = 0, n_starts: int = 12
+def reachable_range(model, *, lo=None, hi=None, seed: int | None = 0, n_starts: int = 6
                     ) -> tuple[float, float]:
     """(min, max) of a model's prediction over the box lo..hi (actual units)."""
     space = model.space
