@@ -23,7 +23,7 @@ from demcal.core.errors import MeasurementError
 from demcal.imaging.load import read_image, to_grey
 
 __all__ = ["Track", "ReboundResult", "load_frames", "track_seed", "analyse_rebound",
-           "measure_rebound", "rebound_overlay"]
+           "measure_rebound", "rebound_overlay", "rebound_plot"]
 
 _IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"}
 
@@ -278,3 +278,39 @@ def rebound_overlay(result: ReboundResult) -> np.ndarray:
     imp = int(np.argmin(np.abs(frame_no - result.impact_frame) + penalty))
     apx = int(np.argmin(np.abs(frame_no - result.apex_frame) + penalty))
     return track_overlay(tr.projection, tr.row, tr.col, impact=imp, apex=apx, fitted=fitted)
+
+
+def rebound_plot(result: ReboundResult, *, height_px: int = 300, px_per_frame: int = 3
+                 ) -> np.ndarray:
+    """RGB check plot of height against frame: tracked points, fitted arcs (red), the
+    contact level (green) and the top of the first rebound (blue)."""
+    from demcal.imaging.overlay import BLUE, GREEN, RED, YELLOW, _dots, _line
+
+    tr = result.track
+    n = len(tr.row)
+    z = -tr.row
+    zc, za = -result.contact_row, -result.apex_row
+    zmin, zmax = zc - 0.05 * (np.nanmax(z) - zc), np.nanmax(z) + 0.05 * (np.nanmax(z) - zc)
+    margin = 10
+    img = np.full((height_px + 2 * margin, n * px_per_frame + 2 * margin, 3), 255, np.uint8)
+
+    def to_px(t, zz):
+        rows = margin + (zmax - np.asarray(zz, float)) / (zmax - zmin) * height_px
+        return rows, margin + np.asarray(t, float) * px_per_frame
+
+    for p, frames in ((result.fall_fit, result.fit_frames[0]),
+                      (result.rebound_fit, result.fit_frames[1])):
+        ts = np.linspace(frames.min() - 1, frames.max() + 1, 80)
+        r, c = to_px(ts, np.polyval(p, ts - result.fit_origin))
+        for i in range(len(ts) - 1):
+            _line(img, r[i], c[i], r[i + 1], c[i + 1], RED)
+    r0, _ = to_px(0, zc)
+    _line(img, r0, margin, r0, img.shape[1] - margin, GREEN)
+    found = tr.found
+    r, c = to_px(np.flatnonzero(found), z[found])
+    _dots(img, r, c, (60, 60, 60), radius=1)
+    ra, ca = to_px(result.apex_frame, za)
+    _dots(img, [ra], [ca], BLUE, radius=4)
+    ri, ci = to_px(result.impact_frame, zc)
+    _dots(img, [ri], [ci], YELLOW, radius=4)
+    return img

@@ -1,0 +1,194 @@
+"""``demcal measure``: lab CSVs -> material card, pile photos -> angle of repose, drop-test
+frames -> restitution. Thin: parses arguments, calls measurements/imaging/materials, prints."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+# quantity -> (display unit, factor from SI)
+_DISPLAY = {
+    "length": ("mm", 1e3), "width": ("mm", 1e3), "thickness": ("mm", 1e3),
+    "equivalent_diameter": ("mm", 1e3), "sphericity": ("%", 100.0), "volume": ("mm³", 1e9),
+    "seed_mass": ("mg", 1e6), "thousand_seed_mass": ("g", 1e3), "density": ("kg/m³", 1.0),
+    "moisture_wet_basis": ("%", 100.0), "youngs_modulus": ("MPa", 1e-6),
+    "poisson_ratio": ("", 1.0), "shear_modulus": ("MPa", 1e-6),
+    "repose_angle": ("°", 180.0 / math.pi), "restitution": ("", 1.0),
+    "static_friction": ("", 1.0), "rolling_friction": ("", 1.0),
+}
+
+
+def _fail(exc: Exception) -> None:
+    typer.echo(f"error: {exc}", err=True)
+    raise typer.Exit(1)
+
+
+def _fmt(v: float | None, f: float) -> str:
+    return "—" if v is None else f"{v * f:.4g}"
+
+
+def _console():
+    from rich.console import Console
+
+    c = Console()
+    # piped or captured output gets a fixed width so the table is not wrapped into stubs
+    return c if c.is_terminal else Console(width=120)
+
+
+def _summary_table(props):
+    from rich.table import Table
+
+    t = Table(title=f"Measured properties: {props.name}")
+    for col in ("quantity", "mean", "SD", "n", "95 % CI", "unit", "normal?"):
+        t.add_column(col, justify="left" if col in ("quantity", "unit") else "right")
+    rows = [(q, s) for q, s in props.quantities.items()]
+    rows += [(f"{q} ({surface})", s) for surface, vals in props.pairs.items()
+             for q, s in vals.items()]
+    for label, s in rows:
+        unit, f = _DISPLAY[label.split(" (")[0]]
+        ci = "—" if s.ci_low is None else f"{s.ci_low * f:.4g} – {s.ci_high * f:.4g}"
+        normal = s.looks_normal()
+        t.add_row(label, _fmt(s.mean, f), _fmt(s.sd, f), str(s.n), ci, unit,
+                  "—" if normal is None else ("yes" if normal else "no"))
+    return t
+
+
+def _parse_scale(text: str) -> float:
+    """'0.5mm/px' or '2px/mm' or '0.5' (mm per px) -> m per px."""
+    from demcal.core.errors import MeasurementError
+    from demcal.measurements.units import parse_quantity
+
+    s = text.strip().lower().replace(" ", "")
+    if s.endswith("/px"):
+        return parse_quantity(s[:-3], "length")
+    if "px/" in s:
+        num, unit = s.split("px/", 1)
+        px = float(num) if num else 1.0
+        return parse_quantity(f"1{unit}", "length") / px
+    try:
+        return float(s) * 1e-3
+    except ValueError:
+        raise MeasurementError(
+            f"--scale {text!r} is not a scale: write it like '0.5mm/px' or '2px/mm'") from None
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``measure`` command group to ``app``."""
+    measure = typer.Typer(
+        help="Lab measurements and images -> material card, angle of repose, restitution.",
+        no_args_is_help=True,
+    )
+    app.add_typer(measure, name="measure")
+
+    @measure.command("properties")
+    def properties(
+        paths: Annotated[list[Path], typer.Argument(
+            help="Measurement CSV files or folders of them.")],
+        output: Annotated[Path, typer.Option(
+            "-o", "--output", help="Material card to write (TOML).")] = Path("material.toml"),
+        name: str = typer.Option("seed", "--name", help="Name of the seed lot / material."),
+        json_out: bool = typer.Option(False, "--json", help="Print the summaries as JSON."),
+    ) -> None:
+        """Summarise lab CSVs (mean, SD, n, 95 % CI) and write a material card."""
+        from demcal.core.errors import DemcalError
+        from demcal.materials.card import card_from_properties, write_card
+        from demcal.measurements.properties import measure_properties
+
+        try:
+            props = measure_properties(paths, name=name)
+            write_card(card_from_properties(props), output)
+        except DemcalError as exc:
+            _fail(exc)
+        if json_out:
+            data = {"quantities": {q: s.to_dict() for q, s in props.quantities.items()},
+                    "pairs": {k: {q: s.to_dict() for q, s in v.items()}
+                              for k, v in props.pairs.items()},
+                    "card": str(output)}
+            typer.echo(json.dumps(data, indent=2))
+            return
+        console = _console()
+        console.print(_summary_table(props))
+        console.print(f"material card written to {output}")
+
+    @measure.command("repose")
+    def repose(
+        photos: Annotated[list[Path], typer.Argument(help="Side-view photos of piles.")],
+        json_out: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
+        overlay: Annotated[Path | None, typer.Option(
+            "--overlay", help="Folder for check images (PNG).")] = None,
+        exclude_top: float = typer.Option(0.1, help="Fraction of pile height left out at top."),
+        exclude_toe: float = typer.Option(0.1, help="Fraction of pile height left out at toe."),
+        robust: bool = typer.Option(False, "--robust", help="Huber-weighted line fit."),
+        threshold: float | None = typer.Option(None, help="Manual threshold (default Otsu)."),
+        polarity: str = typer.Option("auto", help="Pile 'dark', 'light' or 'auto'."),
+        direction: str = typer.Option("columns", help="Sample flanks per 'columns' or 'rows'."),
+        base_width: str | None = typer.Option(None, help="Known base width, e.g. 100mm."),
+    ) -> None:
+        """Angle of repose of each photo (left, right, mean) and the batch mean ± SD."""
+        from demcal.core.errors import DemcalError
+        from demcal.imaging.batch import measure_repose_batch
+        from demcal.measurements.units import parse_quantity
+
+        try:
+            bw = None if base_width is None else parse_quantity(base_width, "length")
+            batch = measure_repose_batch(
+                photos, overlay_dir=overlay, exclude_top=exclude_top, exclude_toe=exclude_toe,
+                robust=robust, threshold=threshold, polarity=polarity, direction=direction,
+                base_width=bw)
+        except DemcalError as exc:
+            _fail(exc)
+        if json_out:
+            typer.echo(json.dumps(batch.to_dict(), indent=2))
+            return
+        from rich.table import Table
+
+        t = Table(title="Angle of repose")
+        for col in ("photo", "left °", "right °", "mean °", "residual px"):
+            t.add_column(col, justify="left" if col == "photo" else "right")
+        for r in batch.results:
+            d = r.to_dict()
+            t.add_row(Path(r.source).name, f"{d['left_deg']:.2f}", f"{d['right_deg']:.2f}",
+                      f"{d['angle_deg']:.2f}", f"{d['residual_px']:.2f}")
+        sd = "—" if batch.sd_deg is None else f"{batch.sd_deg:.2f}"
+        t.add_row("batch", "", "", f"{batch.mean_deg:.2f} ± {sd}", f"n = {batch.summary.n}")
+        _console().print(t)
+
+    @measure.command("rebound")
+    def rebound(
+        frames: Annotated[Path, typer.Argument(
+            help="Folder of frames or a video / image stack.")],
+        drop_height: str | None = typer.Option(
+            None, "--drop-height", help="Release height, e.g. 250mm (default: from the track)."),
+        scale: str = typer.Option(..., "--scale", help="Length scale, e.g. 0.5mm/px or 2px/mm."),
+        fps: float | None = typer.Option(None, "--fps", help="Frame rate, to check g."),
+        json_out: bool = typer.Option(False, "--json", help="Print JSON."),
+        overlay: Annotated[Path | None, typer.Option(
+            "--overlay", help="Folder for the track check images (PNG).")] = None,
+    ) -> None:
+        """Coefficient of restitution e = sqrt(h/H) from high-speed frames of a drop test."""
+        from demcal.core.errors import DemcalError
+        from demcal.imaging.rebound import measure_rebound, rebound_overlay, rebound_plot
+        from demcal.measurements.units import parse_quantity
+
+        try:
+            H = None if drop_height is None else parse_quantity(drop_height, "length")
+            res = measure_rebound(frames, scale=_parse_scale(scale), drop_height=H, fps=fps)
+            if overlay is not None:
+                from demcal.imaging.overlay import save_png
+
+                stem = frames.stem or "frames"
+                save_png(rebound_overlay(res), overlay / f"{stem}_track.png")
+                save_png(rebound_plot(res), overlay / f"{stem}_height.png")
+        except DemcalError as exc:
+            _fail(exc)
+        d = res.to_dict()
+        if json_out:
+            typer.echo(json.dumps(d, indent=2))
+            return
+        typer.echo(f"rebound height h = {d['rebound_height_mm']:.1f} mm, drop height H = "
+                   f"{d['drop_height_mm']:.1f} mm -> e = sqrt(h/H) = {d['restitution']:.3f} "
+                   f"(velocity ratio {d['restitution_velocity']:.3f})")
