@@ -124,3 +124,13 @@ def test_bad_sequences(tmp_path):
         analyse_rebound(track, scale=0.5e-3, drop_height=0.25)
     with pytest.raises(MeasurementError, match="check --scale"):
         analyse_rebound(track_seed(frames), scale=0.5e-3, drop_height=0.01)
+
+
+def test_height_plot():
+    from demcal.imaging.rebound import rebound_plot
+
+    r = measure_rebound(render_drop(0.5, fps=250.0, seed=9), scale=0.5e-3, drop_height=0.25)
+    img = rebound_plot(r)
+    assert img.ndim == 3 and img.dtype == np.uint8
+    green = (img[..., 1] > 150) & (img[..., 0] < 80)
+    assert green.any()  # the contact level is drawn
