@@ -1,0 +1,114 @@
+"""Pieces every virtual experiment shares: run profiles, pair parameters, rest criterion."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+
+from demcal.core.errors import bad_value
+from demcal.materials.params import Interaction, Material
+
+__all__ = ["FULL", "PROFILES", "QUICK", "Profile", "RestMonitor", "as_interaction", "get_profile",
+           "rms_speed", "soften"]
+
+
+@dataclass(frozen=True)
+class Profile:
+    """How faithfully an experiment is run.
+
+    stiffness_factor multiplies the particle materials' elastic moduli (walls keep theirs):
+    the Rayleigh time step grows as 1/sqrt(factor), so 0.1 makes a run ~3.2x cheaper.
+    Bulk responses of quasi-static piles are insensitive to stiffness over this range
+    (physics.md, and the quick-vs-full benchmark in benchmarks/bench_experiments.py).
+    lift_speed_factor multiplies the lifted-cylinder speed (1 keeps the paper's 0.01 m/s).
+    """
+
+    name: str
+    stiffness_factor: float = 1.0
+    lift_speed_factor: float = 1.0
+
+    def __post_init__(self):
+        if not (0 < self.stiffness_factor <= 1):
+            raise bad_value("Profile.stiffness_factor", self.stiffness_factor, "0 < factor <= 1")
+        if not (self.lift_speed_factor > 0 and math.isfinite(self.lift_speed_factor)):
+            raise bad_value("Profile.lift_speed_factor", self.lift_speed_factor, "factor > 0")
+
+
+FULL = Profile("full")
+QUICK = Profile("quick", stiffness_factor=0.1)
+PROFILES = {"full": FULL, "quick": QUICK}
+
+
+def get_profile(profile: str | Profile) -> Profile:
+    """A :class:`Profile` from its name ("full", "quick") or itself."""
+    if isinstance(profile, Profile):
+        return profile
+    if profile not in PROFILES:
+        raise bad_value("profile", profile, f"one of {sorted(PROFILES)} or a Profile")
+    return PROFILES[profile]
+
+
+def soften(material: Material, factor: float) -> Material:
+    """``material`` with its Young's modulus scaled by ``factor`` (Poisson ratio kept)."""
+    if factor == 1.0:
+        return material
+    return material.with_values(youngs_modulus=material.youngs_modulus * factor)
+
+
+def as_interaction(name: str, value) -> Interaction:
+    """An :class:`Interaction` from itself or a dict of its fields."""
+    if isinstance(value, Interaction):
+        return value
+    if isinstance(value, dict):
+        try:
+            return Interaction(**value)
+        except TypeError as exc:
+            raise bad_value(name, value, "a dict with restitution, static_friction, "
+                            "rolling_friction") from exc
+    raise bad_value(name, value, "an Interaction or a dict of its fields")
+
+
+def rms_speed(sim) -> float:
+    """Speed (m/s) whose kinetic energy, with the total mass, equals the total (trans. + rot.)."""
+    s = sim.state()
+    if s.count == 0:
+        return 0.0
+    return math.sqrt(2.0 * s.kinetic_energy() / float(np.sum(s.masses)))
+
+
+class RestMonitor:
+    """Callback that stops a run once the rms speed stays below ``speed`` for ``hold`` checks.
+
+    One quiet check is not enough: a pile passes through a still moment between an avalanche's
+    start and its run-out; requiring ``hold`` consecutive quiet checks avoids stopping there.
+    ``extra(sim)`` may add a condition that must also hold (e.g. factories done).
+    """
+
+    def __init__(self, speed: float, hold: int = 3, extra=None):
+        self.speed, self.hold, self.extra = float(speed), int(hold), extra
+        self.quiet = 0
+        self.last = math.inf
+        self.at_rest = False
+
+    def __call__(self, sim) -> bool:
+        self.last = rms_speed(sim)
+        ok = self.last < self.speed and (self.extra is None or self.extra(sim))
+        self.quiet = self.quiet + 1 if ok else 0
+        self.at_rest = self.quiet >= self.hold
+        return self.at_rest
+
+
+class Stopwatch:
+    """Wall time of named stages."""
+
+    def __init__(self):
+        self.times: dict[str, float] = {}
+        self._t0 = _time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        t = _time.perf_counter()
+        self.times[name + "_s"] = t - self._t0
+        self._t0 = t

@@ -1,0 +1,73 @@
+"""Pile measurement on synthetic cones of known angle (no simulation)."""
+
+import numpy as np
+import pytest
+
+from demcal.core.errors import MeasurementError
+from demcal.experiments.pile import measure_pile, measure_silhouette, pile_flanks
+
+
+def cone(angle_deg, height=0.02, d=1e-3, jitter=0.0, seed=0):
+    """Surface of a cone of 1 mm spheres plus a filled interior, on z = 0."""
+    rng = np.random.default_rng(seed)
+    base_r = height / np.tan(np.radians(angle_deg))
+    g = np.arange(-base_r - 5 * d, base_r + 5 * d, d)
+    X, Y = np.meshgrid(g, g)
+    R = np.hypot(X, Y)
+    top = np.maximum(height - np.tan(np.radians(angle_deg)) * R, 0.0)
+    pts = []
+    for level in np.arange(0.0, height, d):  # filled: every sphere below the surface too
+        m = top >= level
+        pts.append(np.column_stack([X[m], Y[m], np.full(m.sum(), level)]))
+    p = np.concatenate(pts)
+    p[:, 2] += d / 2 + jitter * d * rng.random(len(p))
+    return p, np.full(len(p), d / 2)
+
+
+@pytest.mark.parametrize("angle", [20.0, 30.0, 40.0])
+def test_cone_angle_from_profiles(angle):
+    p, r = cone(angle)
+    m = measure_pile(p, r)
+    # a staircase of 1 mm spheres on a line: the fitted slope is exact up to the top/toe
+    # quantisation of one sphere over a ~20-50 mm flank -> well within 1 deg
+    assert abs(m.angle_deg - angle) < 1.0
+    assert m.n_fitted == 8 and not m.flags
+    assert m.sd_deg < 1.0
+
+
+def test_silhouette_agrees_with_profiles():
+    p, r = cone(25.0, jitter=0.3)
+    m = measure_pile(p, r)
+    s, _ = measure_silhouette(p, r, max_radius=max(f.toe_radius for f in m.flanks))
+    # issue 5: both numbers agree within 1 deg on example piles
+    assert abs(s - m.angle_deg) < 1.0
+
+
+def test_monolayer_is_not_a_pile():
+    g = np.arange(-0.03, 0.03, 1e-3)
+    X, Y = np.meshgrid(g, g)
+    p = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, 5e-4)])
+    with pytest.raises(MeasurementError, match="pile flanks could be fitted"):
+        measure_pile(p, np.full(len(p), 5e-4))
+
+
+def test_flank_stops_at_monolayer_toe():
+    p, r = cone(30.0, height=0.015)
+    # add a monolayer run-out around the cone out to 80 mm
+    g = np.arange(-0.08, 0.08, 1e-3)
+    X, Y = np.meshgrid(g, g)
+    far = np.hypot(X, Y) > 0.03
+    mono = np.column_stack([X[far], Y[far], np.full(far.sum(), 5e-4)])
+    m = measure_pile(np.vstack([p, mono]), np.full(len(p) + len(mono), 5e-4))
+    assert abs(m.angle_deg - 30.0) < 1.0
+    assert all(f.toe_radius < 0.03 for f in m.flanks)
+
+
+def test_bad_options_name_the_field():
+    p, r = cone(30.0)
+    with pytest.raises(ValueError, match="n_planes"):
+        pile_flanks(p, r, n_planes=0)
+    with pytest.raises(ValueError, match="slab"):
+        pile_flanks(p, r, slab=-1.0)
+    with pytest.raises(MeasurementError, match="no particles"):
+        measure_pile(np.zeros((0, 3)), np.zeros(0))
