@@ -38,7 +38,7 @@ def test_cone_angle_from_profiles(angle):
 def test_silhouette_agrees_with_profiles():
     p, r = cone(25.0, jitter=0.3)
     m = measure_pile(p, r)
-    s, _ = measure_silhouette(p, r, max_radius=max(f.toe_radius for f in m.flanks))
+    s, _ = measure_silhouette(p, r)
     # issue 5: both numbers agree within 1 deg on example piles
     assert abs(s - m.angle_deg) < 1.0
 

@@ -269,8 +269,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
         meas = measure_pile(st.positions, st.radii, n_planes=p.n_planes)
         flags += meas.flags
         details["pile"] = meas.to_dict()
-        sil_deg, sil = measure_silhouette(st.positions, st.radii,
-                                          max_radius=max(f.toe_radius for f in meas.flanks))
+        sil_deg, sil = measure_silhouette(st.positions, st.radii)
         details["silhouette"] = [r.to_dict() for r in sil]
     except MeasurementError as exc:
         # keep the run (state, timings) and say why there is no angle rather than lose it all

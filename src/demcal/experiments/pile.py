@@ -12,10 +12,9 @@ Two independent estimates of the angle of repose of a pile resting on a horizont
   empty bin. The flank is then fitted with :func:`demcal.measurements.repose.fit_flank`, the
   same profile -> line -> angle function used for photos, and the result is the mean +- SD
   over all flanks.
-* **Side silhouette** (:func:`render_silhouette` + :func:`measure_silhouette`): the pile's
-  particles (those inside the measured footprint) are drawn as discs in an orthographic side
-  view and the image goes through the photo pipeline
-  :func:`demcal.imaging.angle.measure_repose_angle`.
+* **Side silhouette** (:func:`render_silhouette` + :func:`measure_silhouette`): all particles
+  are drawn as discs in an orthographic side view and the image goes through the photo
+  pipeline (segmentation, column profile, :func:`fit_flank`), with the same toe cut.
 
 A flank that cannot be fitted (too few points, flat) is flagged, not silently dropped; fewer
 than half the flanks usable raises :class:`~demcal.core.errors.MeasurementError`.
@@ -32,7 +31,7 @@ from demcal.core.errors import MeasurementError, bad_value
 from demcal.measurements.repose import FlankFit, fit_flank
 
 __all__ = ["FlankProfile", "PileMeasurement", "measure_pile", "measure_silhouette",
-           "pile_flanks", "render_silhouette"]
+           "pile_flanks", "render_silhouette", "SilhouetteMeasurement"]
 
 
 @dataclass(frozen=True)
@@ -241,30 +240,72 @@ def render_silhouette(positions, radii, *, center=(0.0, 0.0), base=0.0, view_azi
     return img, pixel
 
 
+@dataclass(frozen=True)
+class SilhouetteMeasurement:
+    """Photo-pipeline angle of one rendered side view (deg) with its image and fit."""
+
+    view_azimuth_deg: float
+    angle_deg: float
+    fit: object  # demcal.measurements.repose.ReposeFit, in px
+    profile: object  # demcal.imaging.profile.PileProfile
+    grey: np.ndarray
+    scale: float  # m per px
+
+    def to_dict(self) -> dict:
+        return {"view_azimuth_deg": self.view_azimuth_deg, "angle_deg": self.angle_deg,
+                "scale_m_per_px": self.scale, "fit_px": self.fit.to_dict()}
+
+
+def _toe_cut(x, z, zmin):
+    # the same toe rule as pile_flanks: from the axis outward until the surface drops below
+    # ``zmin`` (the run-out monolayer belongs to the base, not to the flank)
+    order = np.argsort(x)
+    x, z = x[order], z[order]
+    low = np.flatnonzero(z < zmin)
+    end = int(low[0]) if low.size else len(x)
+    return x[:end], z[:end]
+
+
 def measure_silhouette(positions, radii, *, center=(0.0, 0.0), base=0.0, view_azimuths_deg=(0.0, 90.0),
-                       max_radius: float | None = None, pixel: float | None = None,
+                       pixel: float | None = None, toe_height: float | None = None,
                        exclude_top: float = 0.1, exclude_toe: float = 0.1):
     """Photo-pipeline angle (deg) of rendered side views; returns ``(mean_deg, results)``.
 
-    Each view in ``view_azimuths_deg`` is rendered with :func:`render_silhouette` and measured
-    with :func:`demcal.imaging.angle.measure_repose_angle` (no background flattening: the
-    rendered background is uniform). ``results`` holds one ``ReposeImageResult`` per view.
+    Each view is rendered with :func:`render_silhouette` and goes through the photo pipeline:
+    :func:`demcal.imaging.segment.segment_pile` -> :func:`demcal.imaging.profile.pile_profile`
+    -> :func:`demcal.measurements.repose.repose_from_profiles`; between profile and fit the
+    flank is cut at ``toe_height`` (default 1.5 mean diameters) exactly as
+    :func:`pile_flanks` cuts it, so both estimates fit the same part of the pile.
 
     >>> import numpy as np
     >>> g = np.arange(-40, 41) * 1e-3
     >>> X, Y = np.meshgrid(g, g); R = np.hypot(X, Y)
     >>> Z = np.maximum(0.03 - np.tan(np.radians(30)) * R, 0.0)
     >>> p = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]); r = np.full(len(p), 1e-3)
-    >>> abs(measure_silhouette(p, r, max_radius=0.052)[0] - 30) < 1.5
+    >>> abs(measure_silhouette(p, r)[0] - 30) < 1.5
     True
     """
-    from demcal.imaging.angle import measure_repose_angle
+    from demcal.imaging.profile import pile_profile
+    from demcal.imaging.segment import segment_pile
+    from demcal.measurements.repose import repose_from_profiles
 
+    pos, rad = _check_particles(positions, radii)
+    d = 2.0 * float(np.mean(rad))
+    toe_height = 1.5 * d if toe_height is None else float(toe_height)
     results = []
     for az in view_azimuths_deg:
-        img, px = render_silhouette(positions, radii, center=center, base=base,
-                                    view_azimuth_deg=az, max_radius=max_radius, pixel=pixel)
-        results.append(measure_repose_angle(img, flatten=False, polarity="dark",
-                                            exclude_top=exclude_top, exclude_toe=exclude_toe,
-                                            scale=px))
+        img, px = render_silhouette(pos, rad, center=center, base=base, view_azimuth_deg=az,
+                                    pixel=pixel)
+        name = f"silhouette at {az:g} deg"
+        seg = segment_pile(img, polarity="dark", flatten=False, clean_radius=0, name=name)
+        prof = pile_profile(seg.mask, flat=seg.flat, threshold=seg.threshold, name=name)
+        zmin = toe_height / px
+        left = _toe_cut(prof.left.x, prof.left.z, zmin)
+        right = _toe_cut(prof.right.x, prof.right.z, zmin)
+        try:
+            fit = repose_from_profiles(left, right, exclude_top=exclude_top,
+                                       exclude_toe=exclude_toe)
+        except MeasurementError as exc:
+            raise MeasurementError(f"{name}: {exc}") from None
+        results.append(SilhouetteMeasurement(float(az), fit.angle_deg, fit, prof, img, px))
     return float(np.mean([r.angle_deg for r in results])), results
