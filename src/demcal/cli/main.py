@@ -35,7 +35,7 @@ def _register() -> None:
     from demcal.cli import sim_cmds
 
     sim_cmds.register(app)
-    for name in ("doe_cmds", "measure_cmds"):
+    for name in ("doe_cmds", "measure_cmds", "workflow_cmds"):
         try:
             mod = __import__(f"demcal.cli.{name}", fromlist=["register"])
         except ModuleNotFoundError as exc:  # group not built yet in this checkout

@@ -536,12 +536,19 @@ class Simulation:
         active = np.any(pf != 0.0, axis=1)
         return {"i": row[active], "j": nj[active].astype(np.int64), "force": pf[active].copy()}
 
+    def memory_bytes(self) -> int:
+        """Bytes held in the engine's particle, wall and contact arrays (excludes Python objects)."""
+        arrays = [v for v in vars(self).values() if isinstance(v, np.ndarray)]
+        arrays += [a for a in self._nb if isinstance(a, np.ndarray)]
+        return int(sum(a.nbytes for a in arrays))
+
     @property
     def stats(self) -> dict:
         """Work done so far: steps, wall time (s), particle-steps per second, rebuilds."""
         return {"steps": self.step_count, "wall_time_s": self._wall_s, "particle_steps": self._particle_steps,
                 "particle_steps_per_s": self._particle_steps / self._wall_s if self._wall_s > 0 else 0.0,
-                "rebuilds": self.rebuild_count, "particles": self._n, "time_step_s": self.time_step}
+                "rebuilds": self.rebuild_count, "particles": self._n, "time_step_s": self.time_step,
+                "memory_bytes_per_particle": self.memory_bytes() / max(self._n, 1)}
 
 
 def _region_box(reg) -> tuple[np.ndarray, np.ndarray]:
