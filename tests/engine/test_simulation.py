@@ -148,3 +148,26 @@ def test_snapshots_vtk_npz_and_series(tmp_path):
     assert np.array_equal(arrays["positions"], st.positions)
     assert len(arrays["contact_i"]) == 2  # the stack of three touches twice
     assert (tmp_path / "particles.pvd").read_text().count("<DataSet") == 6
+
+
+def test_checkpoint_restores_an_identical_continuation(tmp_path):
+    """A run killed after a checkpoint continues exactly as if it had never stopped."""
+    def build():
+        s, ball, plate = _scene(n=0)
+        s.add_cylinder((0, 0, 0), (0, 0, 1), 0.006, 0.03, plate, motion=dc.Motion(velocity=(0, 0, 0.01), start=0.01))
+        region = dc.CylinderRegion(base=(0, 0, 0.004), axis=(0, 0, 1), radius=0.005, height=0.02)
+        s.add_factory(dc.ParticleFactory(material=ball, region=region, size=dc.NormalSize(1.96e-3, 0.1e-3),
+                                         count=40, rate=2000.0, seed=5))
+        return s
+
+    a = dc.Simulation(build())
+    a.run(steps=3000)
+    a.save_checkpoint(tmp_path / "run.npz")
+    a.run(steps=4000)
+    b = dc.Simulation(build())
+    b.load_checkpoint(tmp_path / "run.npz")
+    b.run(steps=4000)
+    assert a.state().count == b.state().count == 40
+    assert np.array_equal(a.state().positions, b.state().positions)
+    assert np.array_equal(a.state().angular_velocities, b.state().angular_velocities)
+    assert np.array_equal(a.wall_origin(0), b.wall_origin(0))

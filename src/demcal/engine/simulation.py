@@ -528,6 +528,66 @@ class Simulation:
                 contact_i=c["i"], contact_j=c["j"], contact_force=c["force"])
         return paths
 
+    _CHECKPOINT_ARRAYS = ("_pos", "_vel", "_om", "_rad", "_mat", "_ids", "_force", "_torque", "_pos_ref",
+                          "_whist", "_worigin", "_we1", "_we2", "_we3", "_wvel", "_wang", "_waxis", "_wpoint",
+                          "_wstart", "_wend", "_wactive", "_row_overlap", "_row_contacts")
+
+    def save_checkpoint(self, path) -> Path:
+        """Write everything needed to continue this run exactly (state, contact histories, wall
+        poses and motions, factory progress, records) to one .npz, atomically.
+
+        Restore with :meth:`load_checkpoint` on a Simulation built from the same scene.
+        """
+        import json
+
+        from demcal.core.io import atomic_write
+
+        data = {name: getattr(self, name) for name in self._CHECKPOINT_ARRAYS}
+        for k, a in enumerate(self._nb):
+            data[f"_nb{k}"] = a
+        data["_records"] = np.array(self._records, dtype=float).reshape(-1, 6)
+        meta = {"time": self.time, "step_count": self.step_count, "next_id": self._next_id,
+                "time_step": self.time_step, "n_walls": len(self.scene.walls),
+                "materials": [m.name for m in self.scene.materials], "wall_s": self._wall_s,
+                "particle_steps": self._particle_steps, "rebuilds": self.rebuild_count,
+                "factories": [{"radii": fr.radii.tolist(), "inserted": fr.inserted, "events": fr.events,
+                               "rng": fr.rng.bit_generator.state} for fr in self._factories]}
+        data["_meta"] = np.array(json.dumps(meta))
+
+        def write(tmp):
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **data)
+
+        return atomic_write(path, write)
+
+    def load_checkpoint(self, path) -> None:
+        """Continue from a checkpoint written by :meth:`save_checkpoint` for the same scene."""
+        import json
+
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["_meta"]))
+            if meta["n_walls"] != len(self.scene.walls) or meta["materials"] != [m.name for m in self.scene.materials]:
+                raise ConfigError(f"checkpoint {path} was written for another scene (walls or materials differ)")
+            if len(meta["factories"]) != len(self._factories):
+                raise ConfigError(f"checkpoint {path} has {len(meta['factories'])} factories, the scene "
+                                  f"{len(self._factories)}")
+            arrays = {k: z[k] for k in z.files}
+        self._whist = arrays["_whist"]
+        self._set_particles(arrays["_pos"], arrays["_rad"], arrays["_mat"], arrays["_vel"], arrays["_om"],
+                            arrays["_ids"])
+        for name in self._CHECKPOINT_ARRAYS:
+            setattr(self, name, np.ascontiguousarray(arrays[name]))
+        self._nb = tuple(np.ascontiguousarray(arrays[f"_nb{k}"]) for k in range(8))
+        self._records = [tuple(r) for r in arrays["_records"]]
+        self.time, self.step_count = meta["time"], meta["step_count"]
+        self._next_id, self.time_step = meta["next_id"], meta["time_step"]
+        self._wall_s, self._particle_steps = meta["wall_s"], meta["particle_steps"]
+        self.rebuild_count = meta["rebuilds"]
+        for fr, fm in zip(self._factories, meta["factories"], strict=True):
+            fr.radii = np.array(fm["radii"], dtype=float)
+            fr.inserted, fr.events = fm["inserted"], fm["events"]
+            fr.rng.bit_generator.state = fm["rng"]
+
     def contact_forces(self) -> dict[str, np.ndarray]:
         """Particle-particle contacts now: i, j (indices into state arrays), force on i (N)."""
         start, nj = self._nb[0], self._nb[1]
