@@ -71,3 +71,62 @@ def hertz_contact_time(E_star, R_star, m_star, impact_speed):
 def hertz_max_overlap(E_star, R_star, m_star, impact_speed):
     """delta_max = (15 m* V^2 / (16 E* sqrt(R*)))^(2/5) (m)."""
     return (15.0 * m_star * impact_speed**2 / (16.0 * E_star * math.sqrt(R_star))) ** 0.4
+
+
+# --------------------------------------------------------------------------- JKR (EDEM form)
+# Hertz-Mindlin with JKR cohesion, physics.md §3: with surface energy gamma (J/m^2)
+#   F(a)     = -4 sqrt(pi gamma E*) a^1.5 + 4 E* a^3 / (3 R*)
+#   delta(a) = a^2 / R* - sqrt(4 pi gamma a / E*)
+# the force acts down to the negative overlap delta_c where the contact breaks.
+
+
+def jkr_contact_radius(E_star, R_star, gamma, overlap):
+    """Contact radius a(delta) of the EDEM JKR law: the largest real root of
+    (a^2 - R* delta)^2 = (4 pi gamma R*^2 / E*) a, by Ferrari's closed form (physics.md §3.3,
+    with the corrected P = 0 branch) followed by one Newton step on delta(a) for round-off.
+
+    >>> a0 = (4 * math.pi * 0.05 * 2e-3**2 / 1e7) ** (1 / 3)
+    >>> abs(jkr_contact_radius(1e7, 2e-3, 0.05, 0.0) - a0) < 1e-15
+    True
+    """
+    c0 = R_star * R_star * overlap * overlap
+    c1 = -4.0 * math.pi * gamma * R_star * R_star / E_star
+    c2 = -2.0 * R_star * overlap
+    P = -c2 * c2 / 12.0 - c0
+    Q = -c2 * c2 * c2 / 108.0 + c0 * c2 / 3.0 - c1 * c1 / 8.0
+    if P == 0.0:
+        s = -5.0 * c2 / 6.0 - math.copysign(abs(Q) ** (1.0 / 3.0), Q)
+    else:
+        disc = Q * Q / 4.0 + P * P * P / 27.0
+        if disc >= 0.0:
+            w = -Q / 2.0 + math.sqrt(disc)
+            U = math.copysign(abs(w) ** (1.0 / 3.0), w)
+            s = -5.0 * c2 / 6.0 + U - P / (3.0 * U)
+        else:
+            # three real roots: principal complex cube root, real part of s
+            mod = math.sqrt(Q * Q / 4.0 - disc)  # |w| with w = -Q/2 + i sqrt(-disc)
+            ang = math.atan2(math.sqrt(-disc), -Q / 2.0)
+            r = mod ** (1.0 / 3.0)
+            ur = r * math.cos(ang / 3.0)
+            # real part of U - P/(3U) = U - P conj(U) / (3 |U|^2); the imaginary parts cancel
+            s = -5.0 * c2 / 6.0 + ur - P * ur / (3.0 * r * r)
+    omega = math.sqrt(c2 + 2.0 * s)
+    lam = c1 / (2.0 * omega)
+    a = 0.5 * (omega + math.sqrt(max(omega * omega - 4.0 * (c2 + s + lam), 0.0)))
+    # one Newton step on delta(a) - overlap (convex on the stable branch)
+    f = a * a / R_star - math.sqrt(4.0 * math.pi * gamma * a / E_star) - overlap
+    df = 2.0 * a / R_star - 0.5 * math.sqrt(4.0 * math.pi * gamma / (E_star * a))
+    if df > 0.0:
+        a -= f / df
+    return a
+
+
+def jkr_normal_force(E_star, R_star, gamma, a):
+    """JKR normal force (N, positive = repulsive) at contact radius ``a``."""
+    return -4.0 * math.sqrt(math.pi * gamma * E_star) * a**1.5 + 4.0 * E_star * a**3 / (3.0 * R_star)
+
+
+def jkr_critical_overlap(E_star, R_star, gamma):
+    """The negative overlap delta_c (m) at which EDEM's JKR contact breaks (physics.md §3.1)."""
+    a_c = (9.0 * math.pi * gamma * R_star * R_star / (2.0 * E_star) * (0.75 - 1.0 / math.sqrt(2.0))) ** (1.0 / 3.0)
+    return a_c * a_c / R_star - math.sqrt(4.0 * math.pi * gamma * a_c / E_star)
