@@ -1,0 +1,353 @@
+"""The project file: TOML -> validated, frozen :class:`Project` (pydantic underneath).
+
+This is the only place where a dictionary becomes typed configuration (architecture §9.5).
+Every mistake is a :class:`~demcal.core.errors.ConfigError` naming the dotted key path, the
+value and what is allowed: an unknown key, a value in the wrong unit, a range with
+``low >= high``, a factor whose ``path`` is not a parameter of the experiment.
+
+A ``[profiles.<name>]`` table holds overrides deep-merged into the file before validation;
+``load(path, profile="quick")`` applies one (``demcal calibrate --quick``).
+
+>>> import pathlib, tempfile
+>>> p = pathlib.Path(tempfile.mkdtemp()) / "p.toml"
+>>> _ = p.write_text('[project]\\nname = "x"\\n[parameters.A]\\npath = "bogus.field"\\n'
+...                  'low = 0\\nhigh = 1\\n')
+>>> try:
+...     load(p)
+... except ConfigError as e:
+...     print(str(e).splitlines()[1][:60])
+  parameters.A.path = 'bogus.field' is not allowed: expected a
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+
+from demcal.core.errors import ConfigError
+from demcal.workflow.experiments import KINDS
+from demcal.workflow.units import parse_quantity
+
+__all__ = ["ConfirmationStage", "ExperimentConfig", "OptimisationStage", "Parameter", "Project",
+           "ResponseSurfaceStage", "ScreeningStage", "SteepestStage", "Target", "load"]
+
+
+def _q(dim: str):
+    return BeforeValidator(lambda v: parse_quantity(v, dim))
+
+
+Density = Annotated[float, _q("density")]
+Pressure = Annotated[float, _q("pressure")]
+Plain = Annotated[float, _q("dimensionless")]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ProjectInfo(_Strict):
+    name: str
+    seed: int = Field(0, ge=0)
+    on_failure: Literal["continue", "stop"] = "continue"
+    workers: int | None = Field(None, ge=1)
+    description: str = ""
+
+
+class MaterialConfig(_Strict):
+    """Inline values (SI or with units) or ``card`` = a material card path (relative to the file)."""
+
+    name: str | None = None
+    card: str | None = None
+    density: Density | None = None
+    youngs_modulus: Pressure | None = None
+    shear_modulus: Pressure | None = None
+    poisson_ratio: Plain | None = None
+
+
+class InteractionConfig(_Strict):
+    """Pair values; ``from_card`` = a surface name in the particle's card fills the measured ones."""
+
+    from_card: str | None = None
+    restitution: Plain | None = None
+    static_friction: Plain | None = None
+    rolling_friction: Plain | None = None
+
+
+class ExperimentConfig(_Strict):
+    kind: str
+    rolling_model: Literal["standard", "epsd"] = "standard"
+    params: dict[str, Any] = {}
+    profile: dict[str, Any] = {}
+
+    @model_validator(mode="after")
+    def _known(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {sorted(KINDS)}")
+        return self
+
+
+class Parameter(_Strict):
+    """A factor: ``path`` into the experiment's parameters, range in its unit, optional hold value."""
+
+    path: str
+    low: Any
+    high: Any
+    hold: Any = None
+    label: str = ""
+
+
+class Target(_Strict):
+    """A measured response the calibration must reproduce (``value`` +- ``sd``)."""
+
+    value: Any
+    sd: Any = None
+    n: int | None = Field(None, ge=1)
+    source: str = ""
+
+
+class _Stage(_Strict):
+    enabled: bool = True
+
+
+class ScreeningStage(_Stage):
+    enabled: bool = False
+    factors: list[str] | None = None
+    n_runs: int | None = None
+    centre_points: int = Field(1, ge=0)
+    alpha: float = Field(0.05, gt=0, lt=1)
+    min_factors: int = Field(2, ge=1)
+    max_factors: int | None = Field(None, ge=1)
+
+
+class SteepestStage(_Stage):
+    enabled: bool = False
+    factors: list[str] | None = None
+    steps: int = Field(5, ge=2, le=20)
+    key_step: float = Field(0.5, gt=0)
+    start: dict[str, float] | None = None
+    step: dict[str, float] | None = None
+    levels: Literal["factorial", "axial"] = "factorial"
+
+
+class ResponseSurfaceStage(_Stage):
+    design: Literal["box-behnken", "central-composite"] = "box-behnken"
+    factors: list[str] | None = None
+    ranges: dict[str, tuple[float, float]] | None = None
+    centre_points: int | None = Field(None, ge=0)
+    ccd_kind: Literal["rotatable", "face-centred", "inscribed"] = "rotatable"
+    levels: Literal["factorial", "axial"] = "factorial"
+    model: Literal["linear", "2fi", "quadratic"] = "quadratic"
+    reduce: Literal["none", "backward"] = "none"
+    alpha: float = Field(0.05, gt=0, lt=1)
+
+
+class OptimisationStage(_Stage):
+    fixed: dict[str, float] = {}
+    n_starts: int = Field(40, ge=1)
+    n_solutions: int = Field(5, ge=1)
+    settings: dict[str, float] | None = None  # an optimum given by hand (stage skipped)
+
+
+class ConfirmationStage(_Stage):
+    replicates: int = Field(3, ge=1)
+    tolerance_percent: float = Field(5.0, gt=0)
+
+
+class Stages(_Strict):
+    screening: ScreeningStage = ScreeningStage()
+    steepest: SteepestStage = SteepestStage()
+    response_surface: ResponseSurfaceStage = ResponseSurfaceStage()
+    optimisation: OptimisationStage = OptimisationStage()
+    confirmation: ConfirmationStage = ConfirmationStage()
+
+
+class Project(_Strict):
+    """The whole validated project (values SI; angles in degrees)."""
+
+    project: ProjectInfo
+    materials: dict[str, MaterialConfig] = {}
+    interactions: dict[str, InteractionConfig] = {}
+    experiment: ExperimentConfig = ExperimentConfig(kind="lifted_cylinder")
+    parameters: dict[str, Parameter] = {}
+    targets: dict[str, Target] = {}
+    stages: Stages = Stages()
+    profiles: dict[str, dict[str, Any]] = {}
+    path: str = ""  # the project file (set by load)
+    profile_name: str = ""
+
+    @property
+    def folder(self) -> Path:
+        return Path(self.path).parent
+
+    @property
+    def kind(self):
+        return KINDS[self.experiment.kind]
+
+    @model_validator(mode="after")
+    def _check(self):
+        _check_project(self)
+        return self
+
+
+class _KeyError(ValueError):
+    """A check that knows its own key path (raised inside validators, caught in load)."""
+
+    def __init__(self, loc: str, value, allowed: str):
+        super().__init__(f"{loc} = {value!r} is not allowed: expected {allowed}")
+
+
+def _check_project(p: Project) -> None:
+    kind = p.kind
+    # settings and profile keys of the chosen experiment, converted to SI in place
+    for sec, fields in (("params", kind.settings), ("profile", kind.profile_fields)):
+        raw = getattr(p.experiment, sec)
+        for k, v in raw.items():
+            if k not in fields:
+                raise _KeyError(f"experiment.{sec}.{k}", v, f"one of the keys {sorted(fields)}")
+            if v is None or fields[k] == "count":
+                if v is not None and (not isinstance(v, int) or isinstance(v, bool)):
+                    raise _KeyError(f"experiment.{sec}.{k}", v, "an integer")
+                continue
+            raw[k] = _conv(v, fields[k], f"experiment.{sec}.{k}")
+    allowed = kind.parameters
+    for name, par in p.parameters.items():
+        where = f"parameters.{name}"
+        if par.path not in allowed:
+            raise _KeyError(f"{where}.path", par.path, f"a parameter of the {kind.name} experiment: "
+                            + ", ".join(sorted(allowed)))
+        dim = allowed[par.path]
+        lo, hi = _conv(par.low, dim, f"{where}.low"), _conv(par.high, dim, f"{where}.high")
+        if not lo < hi:
+            raise _KeyError(f"{where}.high", par.high, f"a value above low = {par.low!r}")
+        object.__setattr__(par, "low", lo)
+        object.__setattr__(par, "high", hi)
+        if par.hold is not None:
+            object.__setattr__(par, "hold", _conv(par.hold, dim, f"{where}.hold"))
+    for name, t in p.targets.items():
+        if name not in kind.responses:
+            raise _KeyError("targets", name, f"a response of {kind.name}: {sorted(kind.responses)}")
+        dim = kind.responses[name]
+        object.__setattr__(t, "value", _conv(t.value, dim, f"targets.{name}.value"))
+        if t.sd is not None:
+            object.__setattr__(t, "sd", _conv(t.sd, dim, f"targets.{name}.sd"))
+    names = set(p.parameters)
+    st = p.stages
+    for sname, fl in (("screening", st.screening.factors), ("steepest", st.steepest.factors),
+                      ("response_surface", st.response_surface.factors)):
+        for f in fl or ():
+            if f not in names:
+                raise _KeyError(f"stages.{sname}.factors", f, f"one of the parameters {sorted(names)}")
+    for sname, d in (("steepest.start", st.steepest.start), ("steepest.step", st.steepest.step),
+                     ("response_surface.ranges", st.response_surface.ranges),
+                     ("optimisation.fixed", st.optimisation.fixed),
+                     ("optimisation.settings", st.optimisation.settings)):
+        for f in d or {}:
+            if f not in names:
+                raise _KeyError(f"stages.{sname}.{f}", d[f], f"a key among the parameters {sorted(names)}")
+    for f, (lo, hi) in (st.response_surface.ranges or {}).items():
+        if not lo < hi:
+            raise _KeyError(f"stages.response_surface.ranges.{f}", [lo, hi], "[low, high] with low < high")
+    if (st.steepest.start is None) != (st.steepest.step is None):
+        raise _KeyError("stages.steepest.start", st.steepest.start, "start and step given together")
+    if not st.response_surface.enabled and st.optimisation.enabled and st.optimisation.settings is None:
+        raise _KeyError("stages.optimisation.settings", None,
+                        "an optimum given by hand when stages.response_surface is disabled")
+    needs_target = st.screening.enabled or st.steepest.enabled or st.optimisation.enabled
+    if needs_target and not p.targets:
+        raise _KeyError("targets", {}, "at least one measured target (e.g. [targets.angle_deg])")
+    for mname in kind.materials:
+        if mname not in p.materials:
+            raise _KeyError("materials", sorted(p.materials), f"a [materials.{mname}] table")
+    for iname in kind.interactions:
+        if iname not in p.interactions:
+            raise _KeyError("interactions", sorted(p.interactions), f"an [interactions.{iname}] table")
+
+
+def _conv(v, dim, where):
+    try:
+        return parse_quantity(v, dim)
+    except ValueError as exc:
+        raise _KeyError(where, v, str(exc)) from None
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def load(path: str | Path, *, profile: str | None = None) -> Project:
+    """Read, merge ``profile`` and validate a project file.
+
+    Raises ConfigError listing every problem with its key path, value and what is allowed.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the project file ({exc.strerror or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    if profile is not None:
+        profiles = data.get("profiles", {})
+        if profile not in profiles:
+            raise ConfigError(f"{path}: profile = {profile!r} is not allowed: expected one of "
+                              f"{sorted(profiles)} (a [profiles.<name>] table)")
+        data = _deep_merge(data, profiles[profile])
+    data = dict(data, path=str(path.resolve()), profile_name=profile or "")
+    try:
+        return Project.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{path}: invalid project file\n" + _explain(exc)) from None
+
+
+def _explain(exc: ValidationError) -> str:
+    lines = []
+    for e in exc.errors():
+        loc = ".".join(str(x) for x in e["loc"])
+        msg = e["msg"].removeprefix("Value error, ")
+        if isinstance(e.get("ctx", {}).get("error"), _KeyError):
+            lines.append("  " + msg)
+        elif e["type"] == "extra_forbidden":
+            lines.append(f"  {loc} = {e['input']!r} is not allowed: unknown key; expected one of "
+                         + ", ".join(_allowed_keys(e["loc"][:-1])))
+        elif e["type"] == "missing":
+            lines.append(f"  {loc} is missing: expected a value (required key)")
+        else:
+            lines.append(f"  {loc} = {e.get('input')!r} is not allowed: expected {msg}")
+    return "\n".join(lines)
+
+
+def _allowed_keys(loc) -> list[str]:
+    """Field names of the model found at ``loc`` (walking through dict[str, Model] keys)."""
+    model: Any = Project
+    parts = list(loc)
+    while parts:
+        part = parts.pop(0)
+        fields = getattr(model, "model_fields", {})
+        if part not in fields:
+            return []
+        ann = fields[part].annotation
+        model = _inner_model(ann)
+        if model is None:
+            return []
+        if typing.get_origin(ann) is dict and parts:
+            parts.pop(0)  # the free key (a parameter's or material's own name)
+    hidden = {"path", "profile_name"} if model is Project else set()
+    return [k for k in model.model_fields if k not in hidden]
+
+
+def _inner_model(ann):
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    for a in typing.get_args(ann):
+        m = _inner_model(a)
+        if m is not None:
+            return m
+    return None

@@ -1,0 +1,150 @@
+"""Which virtual experiments a project can calibrate, and how one job runs in a worker.
+
+An :class:`ExperimentKind` says what the project file may set for an experiment (its
+``settings`` with their dimensions), which dotted parameter paths a design may vary
+(``parameters``: ``particle_particle.static_friction``, ``particle.youngs_modulus``...) and
+which responses it returns. Its ``runner`` is an import string ("module:function"), not a
+function object, because a job is executed in another process or on another machine (Dask),
+where only importable names travel.
+
+A runner takes the job dictionary (JSON: materials, interactions, settings, profile, the
+parameter values, seed, output folder) and returns a :class:`demcal.experiments.Result`.
+
+>>> sorted(KINDS)
+['lifted_cylinder']
+>>> KINDS["lifted_cylinder"].parameters["particle_particle.static_friction"]
+'dimensionless'
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import time
+import traceback
+from dataclasses import dataclass, field
+
+from demcal.core.errors import bad_value
+
+__all__ = ["KINDS", "ExperimentKind", "apply_parameters", "execute_job", "register_experiment"]
+
+_PAIR_FIELDS = {"restitution": "dimensionless", "static_friction": "dimensionless",
+                "rolling_friction": "dimensionless"}
+_MATERIAL_FIELDS = {"density": "density", "youngs_modulus": "pressure",
+                    "poisson_ratio": "dimensionless"}
+
+
+@dataclass(frozen=True)
+class ExperimentKind:
+    """A calibratable experiment: names, dimensions and the import path of its runner."""
+
+    name: str
+    runner: str
+    parameters: dict[str, str]
+    settings: dict[str, str]
+    responses: dict[str, str]
+    materials: tuple[str, ...] = ("particle", "wall")
+    interactions: tuple[str, ...] = ("particle_particle", "particle_wall")
+    profile_fields: dict[str, str] = field(default_factory=dict)
+
+
+KINDS: dict[str, ExperimentKind] = {}
+
+
+def register_experiment(kind: ExperimentKind) -> ExperimentKind:
+    """Make ``kind`` available to project files (``[experiment] kind = name``).
+
+    Tests register analytic stand-ins this way; the runner must be importable by the workers.
+    """
+    if not isinstance(kind, ExperimentKind):
+        raise bad_value("kind", kind, "an ExperimentKind")
+    KINDS[kind.name] = kind
+    return kind
+
+
+def _material_paths(names, interactions) -> dict[str, str]:
+    out = {f"{m}.{f}": d for m in names for f, d in _MATERIAL_FIELDS.items()}
+    out.update({f"{i}.{f}": d for i in interactions for f, d in _PAIR_FIELDS.items()})
+    return out
+
+
+register_experiment(ExperimentKind(
+    name="lifted_cylinder",
+    runner="demcal.workflow.experiments:run_lifted_cylinder",
+    parameters=_material_paths(("particle",), ("particle_particle", "particle_wall")),
+    settings={
+        "inner_diameter": "length", "outer_diameter": "length", "tube_height": "length",
+        "count": "count", "fill_height": "length", "mean_diameter": "length",
+        "std_diameter": "length", "lift_speed": "speed", "plate_half_size": "length",
+        "rest_speed": "speed", "settle_time_max": "time", "lift_time_max": "time",
+        "relax_time_max": "time", "check_interval": "time", "n_planes": "count",
+    },
+    responses={"angle_deg": "angle", "angle_silhouette_deg": "angle", "pile_height_m": "length"},
+    profile_fields={"stiffness_factor": "dimensionless", "lift_speed_factor": "dimensionless"},
+))
+
+
+def apply_parameters(job: dict) -> tuple[dict, dict]:
+    """(materials, interactions) of ``job`` with its parameter values put in at their paths.
+
+    >>> apply_parameters({"materials": {}, "interactions": {"pp": {"static_friction": 0.3}},
+    ...                   "parameters": {"pp.static_friction": 0.5}})[1]
+    {'pp': {'static_friction': 0.5}}
+    """
+    mats = {k: dict(v) for k, v in job.get("materials", {}).items()}
+    pairs = {k: dict(v) for k, v in job.get("interactions", {}).items()}
+    for path, value in job.get("parameters", {}).items():
+        head, _, leaf = path.partition(".")
+        target = mats.get(head, pairs.get(head))
+        if target is None or not leaf:
+            raise bad_value("parameter path", path, f"<one of {sorted(mats) + sorted(pairs)}>.<field>")
+        if head in mats and leaf == "youngs_modulus":
+            target.pop("shear_modulus", None)  # a new E replaces the derived G
+        target[leaf] = float(value)
+    return mats, pairs
+
+
+def run_lifted_cylinder(job: dict):
+    """Runner of the ``lifted_cylinder`` kind: :func:`demcal.experiments.lifted_cylinder.run`."""
+    from demcal.experiments import Profile
+    from demcal.experiments import lifted_cylinder as lc
+    from demcal.materials.params import Material
+
+    mats, pairs = apply_parameters(job)
+    particle, wall = (Material(**mats[k]) for k in ("particle", "wall"))
+    prof = job.get("profile", {})
+    profile = Profile(prof.get("name", "project"), stiffness_factor=prof.get("stiffness_factor", 1.0),
+                      lift_speed_factor=prof.get("lift_speed_factor", 1.0))
+    params = lc.LiftedCylinder(**job.get("settings", {}))
+    return lc.run(particle, wall, particle_particle=pairs["particle_particle"],
+                  particle_wall=pairs["particle_wall"], params=params, profile=profile,
+                  rolling_model=job.get("rolling_model", "standard"), seed=int(job["seed"]),
+                  threads=job.get("threads", 1), output_dir=job.get("output_dir"))
+
+
+def _resolve(runner: str):
+    mod, _, attr = runner.partition(":")
+    if not mod or not attr:
+        raise bad_value("runner", runner, "'module:function'")
+    return getattr(importlib.import_module(mod), attr)
+
+
+def execute_job(job: dict) -> dict:
+    """Run one job and return a JSON-ready outcome; never raises for a simulation error.
+
+    ``{"status": "done", "result": Result.to_dict(), "wall_s": ...}`` or ``{"status":
+    "failed", "error": "Type: message", "traceback": ...}`` — a failing simulation is data
+    for the run store, not a crash of the whole calibration.
+    """
+    t0 = time.perf_counter()
+    try:
+        if job.get("output_dir"):
+            os.makedirs(job["output_dir"], exist_ok=True)
+        result = _resolve(job["runner"])(job)
+        out = result.to_dict() if hasattr(result, "to_dict") else dict(result)
+        return {"status": "done", "result": out, "wall_s": time.perf_counter() - t0,
+                "host": os.uname().nodename}
+    except Exception as exc:  # noqa: BLE001 - any simulation error is recorded, not raised
+        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(limit=20), "wall_s": time.perf_counter() - t0,
+                "host": os.uname().nodename}

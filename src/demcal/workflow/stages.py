@@ -1,0 +1,302 @@
+"""The calibration stages: screening -> steepest ascent -> response surface -> optimum -> confirmation.
+
+Each stage function takes the :class:`~demcal.workflow.calibrate.Context` (project, store,
+job runner) and what earlier stages decided, asks for its jobs, and returns a
+:class:`StageResult`. Stages are deterministic functions of the project and the stored job
+results, so a resumed calibration rebuilds every decision exactly and reruns nothing.
+
+Rules (the papers' practice, made explicit):
+
+* screening keeps the factors with p < ``alpha``; fewer than ``min_factors`` are topped up
+  with the largest remaining |effects|, more than ``max_factors`` are cut to the largest;
+* steepest ascent climbs from the screening centre along the first-order model's gradient
+  towards the target (ascent when the centre is below it), or along a path given by hand;
+  the step with the smallest relative error and its neighbours become the next ranges;
+* the response surface is fitted on the runs with a finite response; failed or unmeasured
+  runs are listed, not silently dropped;
+* optimisation hits every target with a Derringer target goal (limits: the observed range
+  widened to include the target), other parameters held.
+
+>>> STAGES
+('screening', 'steepest', 'response_surface', 'optimisation', 'confirmation')
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from demcal.core.errors import ConfigError, DemcalError
+
+__all__ = ["STAGES", "StageResult", "WorkflowError", "confirmation", "optimisation",
+           "response_surface", "screening", "steepest"]
+
+STAGES = ("screening", "steepest", "response_surface", "optimisation", "confirmation")
+#: Seed offsets: each stage's runs get their own seeds (design centre replicates differ,
+#: confirmation replicates are new piles, not repeats of design runs).
+_SEED_OFFSET = {"screening": 0, "steepest": 1000, "response_surface": 2000, "confirmation": 10000}
+
+
+class WorkflowError(DemcalError, RuntimeError):
+    """A stage cannot go on (too many failed runs, an unanalysable design)."""
+
+
+@dataclass
+class StageResult:
+    """What one stage did: its run table, decisions (JSON ``summary``) and analysis objects."""
+
+    name: str
+    complete: bool
+    table: pd.DataFrame | None = None
+    design: object = None
+    summary: dict = field(default_factory=dict)
+    objects: dict = field(default_factory=dict)
+
+
+def _targets(ctx):
+    return ctx.project.targets
+
+
+def _primary(ctx) -> tuple[str, float]:
+    name, t = next(iter(ctx.project.targets.items()))
+    return name, float(t.value)
+
+
+def _table(ctx, stage: str, rows: list[dict], records: list[dict]) -> pd.DataFrame:
+    resp = list(ctx.project.kind.responses)
+    out = []
+    for i, (row, rec) in enumerate(zip(rows, records, strict=True)):
+        res = rec.get("result") or {}
+        values = res.get("responses") or {}
+        d = {"Run": i + 1, **row, "seed": rec["seed"]}
+        for r in resp:
+            v = values.get(r)
+            d[r] = math.nan if v is None else float(v)
+        d["status"] = rec["status"]
+        d["flags"] = "; ".join(res.get("flags", []))
+        d["error"] = rec.get("error") or ""
+        d["key"] = rec["key"][:12]
+        out.append(d)
+    return pd.DataFrame(out)
+
+
+def _run_rows(ctx, stage: str, rows: list[dict], *, pictures: bool = False):
+    seeds = [ctx.project.project.seed + _SEED_OFFSET[stage] + i for i in range(len(rows))]
+    records = ctx.run_jobs(stage, rows, seeds, pictures=pictures)
+    complete = all(r["status"] in ("done", "failed") for r in records)
+    failed = [r for r in records if r["status"] == "failed"]
+    if failed and ctx.project.project.on_failure == "stop":
+        raise WorkflowError(f"stage {stage}: {len(failed)} run(s) failed and project.on_failure = "
+                            f"'stop'; first: {failed[0]['error']}")
+    return _table(ctx, stage, rows, records) if complete else None, complete
+
+
+def _finite(table: pd.DataFrame, response: str, stage: str, need: int) -> pd.DataFrame:
+    ok = table[np.isfinite(table[response])]
+    if len(ok) < need:
+        bad = table[~np.isfinite(table[response])]
+        why = "; ".join(f"run {r.Run}: {r.error or r.flags or 'no value'}"[:200]
+                        for r in bad.head(3).itertuples())
+        raise WorkflowError(f"stage {stage}: only {len(ok)} of {len(table)} runs have a finite "
+                            f"{response}, at least {need} are needed ({why})")
+    return ok
+
+
+def _space(ctx, names, ranges=None):
+    from demcal.doe import Factor, FactorSpace
+
+    ranges = ranges or {}
+    pars = ctx.project.parameters
+    return FactorSpace(Factor(n, *(ranges.get(n) or (pars[n].low, pars[n].high))) for n in names)
+
+
+def _rows(design) -> list[dict]:
+    names = design.space.names
+    return [dict(zip(names, map(float, r), strict=True)) for r in design.actual]
+
+
+# ---- stages ----------------------------------------------------------------------------
+def screening(ctx) -> StageResult:
+    from demcal.doe import plackett_burman
+    from demcal.rsm import screen_effects
+
+    cfg = ctx.project.stages.screening
+    names = cfg.factors or list(ctx.project.parameters)
+    design = plackett_burman(_space(ctx, names), n_runs=cfg.n_runs, centre_points=cfg.centre_points)
+    table, complete = _run_rows(ctx, "screening", _rows(design))
+    if not complete:
+        return StageResult("screening", False, design=design)
+    resp, _ = _primary(ctx)
+    if not np.isfinite(table[resp]).all():
+        _finite(table, resp, "screening", len(table))  # screening needs every run: raises
+    sr = screen_effects(table, resp, space=design.space)
+    eff = sr.effects.assign(abs_effect=lambda d: d["Effect"].abs()).sort_values("abs_effect",
+                                                                                ascending=False)
+    chosen = sr.significant(cfg.alpha)
+    for t in eff["Term"]:
+        if len(chosen) >= cfg.min_factors:
+            break
+        if t not in chosen:
+            chosen.append(t)
+    if cfg.max_factors is not None:
+        chosen = chosen[: cfg.max_factors]
+    coefs = dict(zip(sr.effects["Term"], map(float, sr.effects["Coefficient"]), strict=True))
+    summary = {"factors": names, "chosen": chosen, "alpha": cfg.alpha, "response": resp,
+               "coefficients": coefs, "centre_mean": float(table[resp].mean()),
+               "effects": sr.to_dict()}
+    return StageResult("screening", True, table, design, summary, {"screening": sr})
+
+
+def steepest(ctx, prev: dict) -> StageResult:
+    from demcal.doe import path_from_model, relative_error, steepest_path
+
+    cfg = ctx.project.stages.steepest
+    resp, target = _primary(ctx)
+    scr = prev.get("screening")
+    names = cfg.factors or (scr.summary["chosen"] if scr else None)
+    if not names:
+        raise ConfigError("stages.steepest.factors = None is not allowed: expected factor names "
+                          "(or an enabled screening stage to choose them)")
+    if cfg.start is not None:
+        path = steepest_path({n: cfg.start[n] for n in names}, {n: cfg.step[n] for n in names}, cfg.steps)
+        how = "given by hand"
+    else:
+        if scr is None:
+            raise ConfigError("stages.steepest.start = None is not allowed without screening: "
+                              "expected start and step tables")
+        coefs = {n: scr.summary["coefficients"][n] for n in names}
+        key = max(coefs, key=lambda n: abs(coefs[n]))
+        up = scr.summary["centre_mean"] < target
+        path = path_from_model(_space(ctx, names), coefs, key=key, key_step=cfg.key_step,
+                               n_steps=cfg.steps, maximise=up)
+        how = f"{'ascent' if up else 'descent'} from the screening model, key factor {key}"
+    for n in names:  # the path may leave a parameter's allowed range: stop it at the bound
+        par = ctx.project.parameters[n]
+        path[n] = path[n].clip(par.low, par.high)
+    rows = [{n: float(path[n].iloc[i]) for n in names} for i in range(len(path))]
+    table, complete = _run_rows(ctx, "steepest", rows)
+    if not complete:
+        return StageResult("steepest", False, summary={"path": path.to_dict("list")})
+    err = relative_error(table[resp].to_numpy(float), target)
+    err = np.where(np.isfinite(err), err, np.inf)
+    table["relative_error_percent"] = err
+    if not np.isfinite(err).any():
+        _finite(table, resp, "steepest", 1)
+    b = int(np.argmin(err))
+    lo_i, hi_i = max(b - 1, 0), min(b + 1, len(rows) - 1)
+    ranges = {}
+    for n in names:
+        a, c = sorted((rows[lo_i][n], rows[hi_i][n]))
+        if c > a:
+            ranges[n] = (a, c)
+    summary = {"factors": names, "how": how, "best_step": b + 1, "ranges": ranges,
+               "levels": cfg.levels, "target": target, "response": resp}
+    return StageResult("steepest", True, table, None, summary, {"path": path})
+
+
+def response_surface(ctx, prev: dict) -> StageResult:
+    from demcal.doe import box_behnken, central_composite
+    from demcal.rsm import backward_elimination, fit_response_surface
+
+    cfg = ctx.project.stages.response_surface
+    st, scr = prev.get("steepest"), prev.get("screening")
+    names = (cfg.factors or (st.summary["factors"] if st else None)
+             or (scr.summary["chosen"] if scr else None) or list(ctx.project.parameters))
+    ranges = dict(st.summary["ranges"]) if st else {}
+    levels = st.summary["levels"] if st and not cfg.ranges else cfg.levels
+    ranges.update(cfg.ranges or {})
+    space = _space(ctx, names, ranges)
+    if cfg.design == "box-behnken":
+        if not 3 <= len(names) <= 7:
+            raise ConfigError(f"stages.response_surface.design = 'box-behnken' is not allowed with "
+                              f"{len(names)} factors {names}: expected 3 to 7 factors, or "
+                              "'central-composite'")
+        design = box_behnken(space, centre_points=cfg.centre_points)
+    else:
+        design = central_composite(space, kind=cfg.ccd_kind, centre_points=cfg.centre_points,
+                                   levels=levels)
+    table, complete = _run_rows(ctx, "response_surface", _rows(design))
+    if not complete:
+        return StageResult("response_surface", False, design=design)
+    fits, dropped = {}, {}
+    for resp in _targets(ctx):
+        ok = _finite(table, resp, "response_surface", 3)
+        dropped[resp] = [int(r) for r in table.loc[~table.index.isin(ok.index), "Run"]]
+        try:
+            fit = fit_response_surface(ok, resp, space=design.space, model=cfg.model)
+        except ConfigError as exc:
+            raise WorkflowError(f"stage response_surface: the {len(ok)} runs with a finite {resp} "
+                                f"(runs {dropped[resp]} left out) cannot fit the {cfg.model} model: "
+                                f"{exc}") from None
+        if cfg.reduce == "backward":
+            fit = backward_elimination(fit, cfg.alpha)
+        fits[resp] = fit
+    summary = {"factors": names, "design": design.kind, "levels": levels,
+               "space": design.space.to_list(), "dropped_runs": dropped,
+               "fits": {r: f.to_dict() for r, f in fits.items()}}
+    return StageResult("response_surface", True, table, design, summary, {"fits": fits})
+
+
+def optimisation(ctx, prev: dict) -> StageResult:
+    from demcal.rsm import Goal, optimize
+
+    cfg = ctx.project.stages.optimisation
+    rs = prev.get("response_surface")
+    if cfg.settings is not None or rs is None:
+        settings = dict(cfg.settings or {})
+        summary = {"how": "given by hand", "settings": settings, "predictions": {}, "solutions": []}
+        return StageResult("optimisation", True, summary=summary)
+    fits = rs.objects["fits"]
+    goals = {}
+    for resp, t in _targets(ctx).items():
+        y = fits[resp].y
+        lo, hi = min(float(y.min()), t.value), max(float(y.max()), t.value)
+        if hi - lo < 1e-12:
+            lo, hi = lo - 1.0, hi + 1.0
+        goals[resp] = Goal("target", low=lo, high=hi, target=float(t.value))
+    fixed = {k: v for k, v in cfg.fixed.items() if k in rs.summary["factors"]}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sols = optimize(fits, goals, fixed=fixed or None, n_starts=cfg.n_starts,
+                        n_solutions=cfg.n_solutions, seed=ctx.project.project.seed)
+    best = sols[0]
+    settings = dict(best.settings)
+    settings.update({k: v for k, v in cfg.fixed.items() if k not in settings})
+    summary = {"how": "desirability, target goals", "settings": settings,
+               "predictions": best.predictions, "desirability": best.desirability,
+               "goals": {k: vars(g) for k, g in goals.items()},
+               "solutions": [s.to_dict() for s in sols],
+               "warnings": [str(w.message) for w in caught]}
+    return StageResult("optimisation", True, summary=summary, objects={"solutions": sols})
+
+
+def confirmation(ctx, prev: dict) -> StageResult:
+    cfg = ctx.project.stages.confirmation
+    opt = prev.get("optimisation")
+    if opt is None:
+        raise ConfigError("stages.confirmation.enabled = True is not allowed without an optimum: "
+                          "expected stages.optimisation enabled or its settings given by hand")
+    settings = opt.summary["settings"]
+    table, complete = _run_rows(ctx, "confirmation", [dict(settings)] * cfg.replicates, pictures=True)
+    if not complete:
+        return StageResult("confirmation", False, summary={"settings": settings})
+    rows = {}
+    for resp, t in _targets(ctx).items():
+        v = table[resp].to_numpy(float)
+        v = v[np.isfinite(v)]
+        mean = float(v.mean()) if v.size else math.nan
+        sd = float(v.std(ddof=1)) if v.size > 1 else math.nan
+        rel = abs(mean - t.value) / abs(t.value) * 100 if v.size and t.value else math.nan
+        table[f"{resp}_relative_error_percent"] = abs(table[resp] - t.value) / abs(t.value) * 100
+        rows[resp] = {"target": t.value, "target_sd": t.sd, "mean": mean, "sd": sd, "n": int(v.size),
+                      "predicted": opt.summary["predictions"].get(resp),
+                      "relative_error_percent": rel,
+                      "within_tolerance": bool(rel <= cfg.tolerance_percent) if v.size else False}
+    pics = [p for p in ctx.pictures("confirmation")]
+    summary = {"settings": settings, "tolerance_percent": cfg.tolerance_percent, "responses": rows,
+               "pictures": pics}
+    return StageResult("confirmation", True, table, None, summary)

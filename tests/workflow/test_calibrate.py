@@ -1,0 +1,119 @@
+"""The whole chain on the analytic stand-in: stages, resume without reruns, failures, executors."""
+
+import pytest
+
+from demcal.workflow import DaskExecutor, LocalExecutor, SerialExecutor, WorkflowError, calibrate, load, open_store
+
+PB_STEEPEST_CCD = """
+[parameters.X1]
+path = "particle_particle.restitution"
+low = 0.2
+high = 0.6
+
+[stages.screening]
+enabled = true
+min_factors = 2
+max_factors = 2
+
+[stages.steepest]
+enabled = true
+steps = 4
+key_step = 0.5
+levels = "axial"
+"""
+
+
+class Counting(SerialExecutor):
+    def __init__(self):
+        self.submitted = 0
+
+    def run(self, jobs):
+        self.submitted += len(jobs)
+        yield from super().run(jobs)
+
+
+def test_box_behnken_to_confirmation_and_resume_reruns_nothing(write_project):
+    project = load(write_project())
+    ex = Counting()
+    res = calibrate(project, executor=ex)
+    assert res.complete
+    assert [s.name for s in res.stages] == ["response_surface", "optimisation", "confirmation"]
+    rs = res.stage("response_surface")
+    assert len(rs.table) == 15 and (rs.table["status"] == "done").all()
+    fit = rs.objects["fits"]["angle_deg"]
+    assert fit.fit_statistics["R²"] > 0.99
+    opt = res.stage("optimisation").summary
+    assert opt["predictions"]["angle_deg"] == pytest.approx(20.41, abs=0.01)
+    conf = res.stage("confirmation").summary["responses"]["angle_deg"]
+    assert conf["n"] == 2 and conf["relative_error_percent"] < 2 and conf["within_tolerance"]
+    assert ex.submitted == 15 + 2
+    again = Counting()
+    res2 = calibrate(project, executor=again)
+    assert again.submitted == 0 and res2.complete
+    assert res2.stage("optimisation").summary["settings"] == opt["settings"]
+
+
+def test_screening_steepest_ccd_chain(write_project):
+    text = write_project(extra=PB_STEEPEST_CCD).read_text()
+    project = load(write_project(text.replace('design = "box-behnken"', 'design = "central-composite"'),
+                                 name="ccd.toml"))
+    res = calibrate(project, executor=SerialExecutor())
+    assert res.complete
+    scr = res.stage("screening")
+    assert len(scr.table) == 13  # 12-run Plackett-Burman + 1 centre
+    assert scr.summary["chosen"] == ["X2", "X3"]  # the two largest effects, X1 has none
+    st = res.stage("steepest")
+    assert st.summary["factors"] == ["X2", "X3"] and 1 <= st.summary["best_step"] <= 4
+    rs = res.stage("response_surface")
+    assert rs.design.kind == "central-composite-rotatable" and rs.summary["factors"] == ["X2", "X3"]
+    assert rs.summary["levels"] == "axial"  # the steepest ranges are the +-alpha levels
+
+
+def test_failed_jobs_are_kept_and_stop_when_asked(write_project):
+    extra = """
+    [parameters.X1]
+    path = "particle_particle.restitution"
+    low = 0.5
+    high = 0.99
+    """
+    project = load(write_project(extra=extra))
+    res = calibrate(project, executor=SerialExecutor())
+    rs = res.stage("response_surface")
+    failed = rs.table[rs.table["status"] == "failed"]
+    assert len(failed) > 0 and failed["error"].str.contains("restitution too high").all()
+    assert rs.summary["dropped_runs"]["angle_deg"] == failed["Run"].tolist()
+    with open_store(project) as s:
+        assert s.counts()["failed"] == len(failed)
+    stop = load(write_project(write_project(extra=extra).read_text().replace(
+        'seed = 1', 'seed = 1\non_failure = "stop"'), name="stop.toml"))
+    with pytest.raises(WorkflowError, match="failed and project.on_failure = 'stop'.*restitution too high"):
+        calibrate(stop, executor=SerialExecutor())
+
+
+def test_local_process_executor_runs_jobs(write_project):
+    project = load(write_project(extra="[profiles.p.stages.confirmation]\nenabled = false\n", name="p.toml"),
+                   profile="p")
+    ex = LocalExecutor(workers=2)
+    try:
+        res = calibrate(project, executor=ex)
+    finally:
+        ex.close()
+    assert res.complete and [s.name for s in res.stages] == ["response_surface", "optimisation"]
+
+
+def test_dask_local_cluster_gives_the_same_results(write_project):
+    distributed = pytest.importorskip("dask.distributed")
+    project = load(write_project())
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        res = calibrate(project, executor=DaskExecutor(client=client))
+    serial = calibrate(load(write_project(name="other.toml")), executor=SerialExecutor())
+    assert res.complete
+    a = res.stage("response_surface").table["angle_deg"].tolist()
+    b = serial.stage("response_surface").table["angle_deg"].tolist()
+    assert a == b
+
+
+def test_status_without_executor_stops_at_the_first_unfinished_stage(write_project):
+    res = calibrate(load(write_project()), executor=None)
+    assert not res.complete and [s.name for s in res.stages] == ["response_surface"]
