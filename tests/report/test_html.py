@@ -1,0 +1,73 @@
+"""The report page: every section, strict JSON/CSV of the numbers, and it renders in headless Chromium."""
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from demcal.report import write_report
+from demcal.workflow import SerialExecutor, calibrate, load
+from tests.workflow import standin
+from tests.workflow.conftest import ANALYTIC
+
+standin.register()
+
+CHAIN = ANALYTIC + """
+[parameters.X1]
+path = "particle_particle.restitution"
+low = 0.2
+high = 0.6
+
+[stages.screening]
+enabled = true
+max_factors = 3
+
+[stages.steepest]
+enabled = true
+steps = 4
+"""
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rep")
+    p = d / "chain.toml"
+    p.write_text(CHAIN, encoding="utf-8")
+    res = calibrate(load(p), executor=SerialExecutor())
+    assert res.complete
+    return write_report(res, d / "report")
+
+
+def test_page_has_every_section_and_numbers_are_exported(report):
+    html = report.read_text()
+    for part in ("Material card", "Screening", "Pareto", "Steepest", "Response surface", "Lack of Fit",
+                 "Coded:", "Actual:", "Optimisation", "Confirmation", "relative_error_percent"):
+        assert part in html, part
+    assert html.count("data:image/png;base64,") >= 4 and "<script" not in html and "http" not in html
+    data = json.loads((report.parent / "results.json").read_text())  # strict JSON: no NaN
+    assert set(data["stages"]) == {"screening", "steepest", "response_surface", "optimisation", "confirmation"}
+    assert data["stages"]["response_surface"]["summary"]["fits"]["angle_deg"]["anova"]
+    for name in ("screening", "steepest", "response_surface", "confirmation", "runs"):
+        assert (report.parent / f"{name}.csv").stat().st_size > 100
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser", "google-chrome", "chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+@pytest.mark.skipif(_chromium() is None, reason="no chromium binary on PATH (apt-get install chromium)")
+def test_renders_in_headless_chromium_without_console_errors(report, tmp_path):
+    shot = tmp_path / "shot.png"
+    proc = subprocess.run(
+        [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=0",
+         "--window-size=1200,2000", f"--screenshot={shot}", report.as_uri()],
+        capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert shot.exists() and shot.stat().st_size > 20_000  # a page, not a blank
+    console = [ln for ln in proc.stderr.splitlines() if "CONSOLE" in ln or "Uncaught" in ln]
+    assert not console, console
