@@ -1,0 +1,120 @@
+"""CUDA backend (engine._cuda) against the CPU engine, on the CPU.
+
+The trajectories run under numba's CUDA simulator, which must be switched on before
+numba.cuda is first imported: so every case runs in one subprocess (cuda_cases.py) that
+writes both trajectories, and the comparisons are made here. PTX compilation for a real GPU
+needs only the CUDA compiler libraries (NVVM, NVRTC), no device; it is skipped without them.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from demcal.engine import _cpu
+
+HELPER = Path(__file__).with_name("cuda_cases.py")
+REL = 1e-10
+FIELDS = ("_pos", "_vel", "_om", "_force", "_torque", "_row_overlap", "_worigin", "_we1", "_whist")
+
+
+def _run(args, *, sim: bool, timeout: float = 120) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    env.pop("NUMBA_ENABLE_CUDASIM", None)
+    if sim:
+        env["NUMBA_ENABLE_CUDASIM"] = "1"
+    # -W error: the simulator's and numba's warnings fail here as they would in pytest
+    return subprocess.run([sys.executable, "-W", "error", str(HELPER), *args], env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cuda_sim")
+    proc = _run(["sim", str(out)], sim=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return {p.stem: dict(np.load(p)) for p in out.glob("*.npz")}
+
+
+def _close(a: np.ndarray, b: np.ndarray, name: str) -> None:
+    """Same shape, NaN at the same places, elsewhere within REL of the largest |a|."""
+    assert a.shape == b.shape, name
+    if a.size == 0:
+        return
+    assert np.array_equal(np.isnan(a), np.isnan(b)), name
+    ok = ~np.isnan(a)
+    scale = max(float(np.abs(a[ok]).max(initial=0.0)), 1e-300)
+    err = float(np.abs(a[ok] - b[ok]).max(initial=0.0)) / scale
+    assert err <= REL, f"{name}: relative difference {err:.3g}"
+
+
+def _agree(d: dict, fields=FIELDS) -> None:
+    for pre in ("", "last"):
+        for f in fields:
+            _close(d[f"cpu{pre}{f}"], d[f"cuda{pre}{f}"], pre + f)
+        np.testing.assert_array_equal(d[f"cpu{pre}_row_contacts"], d[f"cuda{pre}_row_contacts"])
+    _close(d["cpuhist"], d["cudahist"], "pair history")
+
+
+def _stops_agree(d: dict) -> np.ndarray:
+    a, b = d["cpustops"], d["cudastops"]
+    assert a.shape == b.shape
+    np.testing.assert_array_equal(a[:, :3], b[:, :3])  # step, status, particle
+    np.testing.assert_allclose(b[:, 3:], a[:, 3:], rtol=REL, atol=0)  # value, time
+    return a
+
+
+@pytest.mark.parametrize("case", ["impact_standard", "impact_epsd"])
+def test_oblique_impact_with_spin_matches_cpu(runs, case):
+    d = runs[case]
+    _agree(d)
+    stops = _stops_agree(d)
+    assert (stops[:, 1] == _cpu.STATUS_REBUILD).sum() > 5  # the rebuild/pending path is exercised
+    v0, v1 = d["cpu_vel"][0, 0], d["cpu_vel"][-1, 0]
+    w0, w1 = d["cpu_om"][0, 0], d["cpu_om"][-1, 0]
+    assert np.linalg.norm(v1 - v0) > 0.3 and np.linalg.norm(w1 - w0) > 100  # they did collide
+
+
+def test_settling_in_moving_cylinder_matches_cpu(runs):
+    d = runs["settle"]
+    _agree(d)
+    _stops_agree(d)
+    assert d["cpu_row_contacts"].sum() > 20
+    assert np.abs(d["cpu_whist"]).max() > 0  # wall contacts with friction history
+    assert not np.allclose(d["cpu_we1"][-1], d["cpu_we1"][0])  # the cylinder turned
+    assert d["cpu_worigin"][-1, 1, 2] > 0  # and rose
+
+
+@pytest.mark.parametrize("case, status", [("guard_overlap", _cpu.STATUS_OVERLAP),
+                                          ("guard_lost", _cpu.STATUS_LOST),
+                                          ("guard_nan", _cpu.STATUS_NAN)])
+def test_guards_trip_like_cpu(runs, case, status):
+    d = runs[case]
+    stops = _stops_agree(d)
+    assert stops[-1, 1] == status
+    _agree(d, ("_pos", "_vel", "_om", "_force", "_torque", "_row_overlap"))
+
+
+def test_kernels_compile_to_ptx():
+    proc = _run(["ptx"], sim=False, timeout=300)
+    if proc.returncode == 3:
+        pytest.skip(proc.stdout.strip() or "CUDA compiler libraries not available")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "k_gather_forces" in proc.stdout and "k_control" in proc.stdout
+
+
+def test_import_never_initialises_cuda():
+    code = ("import sys, demcal, demcal.engine.simulation\n"
+            "assert 'numba.cuda' not in sys.modules, 'demcal imported numba.cuda'\n"
+            "from demcal.engine import _cuda\n"
+            "from numba.cuda.cudadrv import driver\n"
+            "assert driver.driver.pid is None, 'import called cuInit'\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_ENABLE_CUDASIM"}
+    proc = subprocess.run([sys.executable, "-W", "error", "-c", code], env=env, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
