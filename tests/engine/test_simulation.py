@@ -171,3 +171,22 @@ def test_checkpoint_restores_an_identical_continuation(tmp_path):
     assert np.array_equal(a.state().positions, b.state().positions)
     assert np.array_equal(a.state().angular_velocities, b.state().angular_velocities)
     assert np.array_equal(a.wall_origin(0), b.wall_origin(0))
+
+
+def test_remove_particles_and_change_gravity():
+    s, _, _ = _scene(n=3)
+    sim = dc.Simulation(s)
+    sim.run(duration=0.05)
+    assert sim.remove_particles([2]) == 1
+    assert sim.state().ids.tolist() == [0, 1]
+    sim.gravity = (0.0, 0.0, 0.0)
+    sim.run(duration=0.02)
+    assert np.allclose(sim.gravity, 0.0)
+    with pytest.raises(ConfigError, match="gravity"):
+        sim.gravity = (0, 0)
+
+
+def test_threads_option_validated():
+    s, _, _ = _scene()
+    with pytest.raises(ConfigError, match="threads"):
+        dc.Simulation(s, threads=0).run(steps=1)

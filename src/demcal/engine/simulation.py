@@ -36,6 +36,7 @@ from demcal.scene.scene import Scene, WallGroup
 ROLLING_MODELS = {"none": _cpu.ROLLING_NONE, "standard": _cpu.ROLLING_STANDARD, "epsd": _cpu.ROLLING_EPSD}
 ON_LOST = ("error", "remove")
 HIST_COLS = 6  # tangential displacement (3) + rolling spring moment (3)
+SERIAL_BELOW = 1500  # particles: below this a run uses one thread unless ``threads`` is given
 
 
 @dataclass(frozen=True)
@@ -224,9 +225,8 @@ class Simulation:
         for fr in self._factories:
             pts.append(np.array(_region_box(fr.factory.region)))
         for w in self.scene.walls:
-            if w.kind != 0:
-                ext = max(w.params) + 1e-9
-                pts.append(w.origin + np.array([[-ext] * 3, [ext] * 3]))
+            ext = max(w.params) + 1e-9  # 0 for a plane: its reference point counts
+            pts.append(w.origin + np.array([[-ext] * 3, [ext] * 3]))
         allp = np.concatenate(pts)
         lo, hi = allp.min(axis=0), allp.max(axis=0)
         # generous: the guard is for escaping particles, not for ordinary run-out on a floor
@@ -296,7 +296,42 @@ class Simulation:
         self._force, self._torque = f, t
         self._rebuild(old)
         # new particles need their forces before the next half-kick
+        self._setup_forces_keep_history()
+
+    def remove_particles(self, ids, reason: str = "removed by the user") -> int:
+        """Remove the particles with these persistent ``ids`` (see ``State.ids``); returns how
+        many were removed. Contact histories of all other pairs are kept."""
+        ids = np.atleast_1d(np.asarray(ids, dtype=np.int64))
+        keep = ~np.isin(self._ids, ids)
+        removed = int((~keep).sum())
+        if removed:
+            for k in np.flatnonzero(~keep):
+                self.removed.append((self.time, int(self._ids[k]), reason))
+            self._remove(keep)
+            self._setup_forces_keep_history()
+        return removed
+
+    def _setup_forces_keep_history(self) -> None:
+        # forces of the new particle set at the current (full-step) state, histories unchanged
+        if self._n == 0:
+            return
+        saved = self._nb[4].copy(), self._whist.copy()
         self._setup_forces()
+        np.copyto(self._nb[4], saved[0])
+        np.copyto(self._whist, saved[1])
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Gravitational acceleration (m/s^2); assign a new vector to tilt or switch it."""
+        return self._gravity.copy()
+
+    @gravity.setter
+    def gravity(self, value) -> None:
+        g = np.asarray(value, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise bad_value("gravity", value, "three finite numbers (m/s^2)")
+        self._gravity[:] = g
+        self._setup_forces_keep_history()
 
     def _wall_overlaps(self, pos, rad) -> np.ndarray:
         if len(self.scene.walls) == 0:
@@ -334,10 +369,7 @@ class Simulation:
             out_every = max(1, int(round(output_interval / dt))) if output_interval else steps or 1
             if not self._snapshots:
                 self.save_snapshot(output_dir)
-        if self.threads is not None:
-            import numba
-
-            numba.set_num_threads(int(self.threads))
+        self._set_threads()
         target = self.step_count + steps
         pending = False
         if not self._records:
@@ -385,6 +417,20 @@ class Simulation:
         if callback is not None and (cb_every is None or self.step_count % cb_every):
             callback(self)
         self._record()
+
+    def _set_threads(self) -> None:
+        """Numba threads for this run: as given, else 1 below SERIAL_BELOW particles (a parallel
+        region costs tens of microseconds to launch, more than a small scene's whole step, and
+        collapses when the cores are shared), else all of them."""
+        import numba
+
+        if self.threads is not None:
+            n = int(self.threads)
+            if not 1 <= n <= numba.config.NUMBA_NUM_THREADS:
+                raise bad_value("threads", self.threads, f"1 <= threads <= {numba.config.NUMBA_NUM_THREADS}")
+        else:
+            n = 1 if self._n < SERIAL_BELOW else numba.config.NUMBA_NUM_THREADS
+        numba.set_num_threads(n)
 
     def _handle_guard(self, status, idx, val) -> None:
         pid = int(self._ids[idx]) if idx >= 0 else -1
