@@ -174,3 +174,22 @@ def test_energy_conserved_elastic_frictionless_gas():
     assert st.contacts.sum() == 0
     assert st.kinetic_energy() == pytest.approx(e0, rel=5e-3)
     assert sim.stats["rebuilds"] > 1
+
+
+@pytest.mark.parametrize("gap_fraction", [0.0101, 0.0133, 0.0167])
+def test_impact_speed_bounds_time_step_for_accurate_restitution(gap_fraction):
+    """Given the impact speed, dt <= T_H/20 resolves the contact: e within 1 % whatever the
+    phase at which the contact starts (at 20 % Rayleigh alone the rapeseed contact below
+    spans ~17 steps and e varies by a few %)."""
+    ball = dc.Material("rapeseed", density=1058.0, youngs_modulus=52e6, poisson_ratio=0.25)
+    plate = dc.Material("aluminium", density=2780.0, youngs_modulus=26e9, poisson_ratio=0.33)
+    R, v = 0.98e-3, 1.0
+    s = dc.Scene(gravity=(0, 0, 0))
+    s.interaction(ball, plate, restitution=0.5, static_friction=0.3)
+    s.add_plane((0, 0, 0), (0, 0, 1), plate)
+    s.add_spheres([[0, 0, R * (1 + gap_fraction)]], [R], material=ball, velocities=[[0, 0, -v]])
+    sim = dc.Simulation(s, impact_speed=v)
+    assert sim.time_step == pytest.approx(sim.hertz_time / 20)
+    assert sim.time_step < 0.2 * sim.rayleigh_time_step
+    sim.run(duration=3e-4)
+    assert sim.state().velocities[0, 2] / v == pytest.approx(0.5, rel=0.01)

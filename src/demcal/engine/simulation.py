@@ -61,6 +61,8 @@ class Simulation:
 
     time_step: seconds; ``None`` picks ``time_step_fraction`` (default 0.2) of the Rayleigh
         time step of the smallest particle of the softest particle material.
+    impact_speed: the fastest expected impact (m/s); bounds the automatic step to the Hertz
+        contact time / ``steps_per_contact`` (physics.md §6.1), so impacts are resolved.
     rolling_model: "standard" (EDEM type A constant torque), "epsd" (type C), or "none".
     skin: neighbour-list skin (m); default 0.1 of the largest diameter.
     max_overlap_fraction: stop when an overlap exceeds this fraction of the smaller radius.
@@ -71,7 +73,8 @@ class Simulation:
     def __init__(self, scene: Scene, time_step: float | None = None, *, time_step_fraction: float = 0.2,
                  rolling_model: str = "standard", skin: float | None = None,
                  max_overlap_fraction: float = 0.25, on_lost: str = "error", threads: int | None = None,
-                 contact: ContactOptions | None = None):
+                 contact: ContactOptions | None = None, impact_speed: float | None = None,
+                 steps_per_contact: int = 20):
         if not isinstance(scene, Scene):
             raise bad_value("scene", scene, "a demcal.Scene")
         if rolling_model not in ROLLING_MODELS:
@@ -124,8 +127,19 @@ class Simulation:
         self._cell = 2.0 * self._r_max + self.skin
 
         self.rayleigh_time_step = self._rayleigh(rad, mat)
+        self.hertz_time = None
+        if impact_speed is not None:
+            if not (impact_speed > 0 and math.isfinite(impact_speed)):
+                raise bad_value("impact_speed", impact_speed, "impact_speed > 0 m/s (the fastest expected impact)")
+            if int(steps_per_contact) < 1:
+                raise bad_value("steps_per_contact", steps_per_contact, "an integer >= 1")
+            self.hertz_time = self._hertz_time(rad, mat, float(impact_speed))
         if time_step is None:
+            # physics.md §6.1: dt = min(f_R T_R, T_H / 20); T_H only when an impact speed is given,
+            # since a dense slow flow is bound by T_R and a fast impact by T_H
             self.time_step = time_step_fraction * self.rayleigh_time_step
+            if self.hertz_time is not None:
+                self.time_step = min(self.time_step, self.hertz_time / int(steps_per_contact))
         else:
             if not (time_step > 0 and math.isfinite(time_step)):
                 raise bad_value("time_step", time_step, "time_step > 0 s")
@@ -155,6 +169,28 @@ class Simulation:
                         r = min(r, float(fr.factory.size.min_radius))
                 mm = self.scene.materials[int(m)]
                 best = min(best, rayleigh_time_step(r, mm.density, mm.shear_modulus, mm.poisson_ratio))
+        return best
+
+    def _hertz_time(self, rad, mat, speed: float) -> float:
+        """Shortest Hertz contact duration at ``speed`` over every pair that can meet (s):
+        the smallest particle of each material against each particle material and wall."""
+        from demcal.contact import laws
+
+        t = self._tables
+        radii = {int(m): float(rad[mat == m].min()) for m in np.unique(mat)}
+        for fr in self._factories:
+            radii[fr.mat_id] = min(radii.get(fr.mat_id, math.inf), float(fr.radii.min()))
+        walls = {int(m) for m in (self.scene.material_index(w.material) for w in self.scene.walls)}
+        best = math.inf
+        for a, ra in radii.items():
+            ma = self.scene.materials[a].density * 4 / 3 * math.pi * ra**3
+            for b, rb in radii.items():
+                mb = self.scene.materials[b].density * 4 / 3 * math.pi * rb**3
+                if t[0][a, b] > 0:
+                    best = min(best, laws.hertz_contact_time(t[0][a, b], ra * rb / (ra + rb), ma * mb / (ma + mb),
+                                                             speed))
+            for w in walls:
+                best = min(best, laws.hertz_contact_time(t[0][a, w], ra, ma, speed))
         return best
 
     def _setup_walls(self) -> None:
