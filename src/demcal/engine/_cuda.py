@@ -379,10 +379,16 @@ class CudaStepper:
         n = int(self.sim._n)
         tpb = min(self.threads_per_block, max(n, 1))
         blocks = (n + tpb - 1) // tpb if n else 1
+        self._dt = float(self.sim.time_step)
         self._args = kernel_args(self._dev, self.sim)
         self._ctl_tail = self._args["k_control"][4:]
-        self._launch = {name: self._k[name][blocks, tpb] for name in KERNELS if name != "k_control"}
-        self._launch["k_control"] = self._k["k_control"][1, 1]
+        self._launch = {}
+        for name in KERNELS:
+            k = self._k[name]
+            if not config.ENABLE_CUDASIM:
+                # a specialised dispatcher launches without typing its ~40 arguments every call
+                k = k.specialize(*self._args[name])
+            self._launch[name] = k[1, 1] if name == "k_control" else k[blocks, tpb]
 
     def sync_to_host(self) -> None:
         """Copy the arrays the kernels change back into the Simulation's arrays, in place."""
@@ -406,7 +412,7 @@ class CudaStepper:
         nsteps = int(nsteps)
         if nsteps <= 0 or self.sim._n == 0:
             return 0, t, STATUS_OK, -1, 0.0
-        dt = float(self.sim.time_step)
+        dt = self._dt  # the scalars (dt, skin, overlap limit, domain) are those of the last sync_to_device
         L = self._launch
         a_kd, a_pf = self._args["k_kick_drift"], self._args["k_pair_forces"]
         a_g, a_k = self._args["k_gather_forces"], self._args["k_kick"]
