@@ -20,6 +20,8 @@ from demcal.engine import _cpu
 
 HELPER = Path(__file__).with_name("cuda_cases.py")
 REL = 1e-10
+# a real GPU contracts a*b + c into FMAs (NVVM's default), so its trajectories drift from the CPU's
+GPU_REL = 1e-6
 FIELDS = ("_pos", "_vel", "_om", "_force", "_torque", "_row_overlap", "_worigin", "_we1", "_whist")
 
 
@@ -33,15 +35,25 @@ def _run(args, *, sim: bool, timeout: float = 120) -> subprocess.CompletedProces
                           text=True, timeout=timeout)
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    out = tmp_path_factory.mktemp("cuda_sim")
-    proc = _run(["sim", str(out)], sim=True)
+def _cases(out: Path, *, sim: bool) -> dict:
+    proc = _run(["sim", str(out)], sim=sim)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return {p.stem: dict(np.load(p)) for p in out.glob("*.npz")}
 
 
-def _close(a: np.ndarray, b: np.ndarray, name: str) -> None:
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    return _cases(tmp_path_factory.mktemp("cuda_sim"), sim=True)
+
+
+def _have_gpu() -> bool:
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_ENABLE_CUDASIM"}
+    code = "from numba import cuda; print(cuda.is_available())"
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    return proc.stdout.strip().endswith("True")
+
+
+def _close(a: np.ndarray, b: np.ndarray, name: str, rel: float = REL) -> None:
     """Same shape, NaN at the same places, elsewhere within REL of the largest |a|."""
     assert a.shape == b.shape, name
     if a.size == 0:
@@ -50,22 +62,22 @@ def _close(a: np.ndarray, b: np.ndarray, name: str) -> None:
     ok = ~np.isnan(a)
     scale = max(float(np.abs(a[ok]).max(initial=0.0)), 1e-300)
     err = float(np.abs(a[ok] - b[ok]).max(initial=0.0)) / scale
-    assert err <= REL, f"{name}: relative difference {err:.3g}"
+    assert err <= rel, f"{name}: relative difference {err:.3g}"
 
 
-def _agree(d: dict, fields=FIELDS) -> None:
+def _agree(d: dict, fields=FIELDS, rel: float = REL) -> None:
     for pre in ("", "last"):
         for f in fields:
-            _close(d[f"cpu{pre}{f}"], d[f"cuda{pre}{f}"], pre + f)
+            _close(d[f"cpu{pre}{f}"], d[f"cuda{pre}{f}"], pre + f, rel)
         np.testing.assert_array_equal(d[f"cpu{pre}_row_contacts"], d[f"cuda{pre}_row_contacts"])
-    _close(d["cpuhist"], d["cudahist"], "pair history")
+    _close(d["cpuhist"], d["cudahist"], "pair history", rel)
 
 
-def _stops_agree(d: dict) -> np.ndarray:
+def _stops_agree(d: dict, rel: float = REL) -> np.ndarray:
     a, b = d["cpustops"], d["cudastops"]
     assert a.shape == b.shape
     np.testing.assert_array_equal(a[:, :3], b[:, :3])  # step, status, particle
-    np.testing.assert_allclose(b[:, 3:], a[:, 3:], rtol=REL, atol=0)  # value, time
+    np.testing.assert_allclose(b[:, 3:], a[:, 3:], rtol=rel, atol=0)  # value, time
     return a
 
 
@@ -98,6 +110,16 @@ def test_guards_trip_like_cpu(runs, case, status):
     stops = _stops_agree(d)
     assert stops[-1, 1] == status
     _agree(d, ("_pos", "_vel", "_om", "_force", "_torque", "_row_overlap"))
+
+
+def test_real_gpu_matches_cpu(tmp_path):
+    """The same cases on a real GPU, where there is one (FMA-level tolerance)."""
+    if not _have_gpu():
+        pytest.skip("no CUDA GPU here (the simulator cases above cover the logic)")
+    for d in _cases(tmp_path, sim=False).values():
+        stops = _stops_agree(d, GPU_REL)
+        fields = FIELDS if stops.size == 0 or stops[-1, 1] == _cpu.STATUS_REBUILD else FIELDS[:6]
+        _agree(d, fields, GPU_REL)
 
 
 def test_kernels_compile_to_ptx():
