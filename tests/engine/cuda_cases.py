@@ -167,6 +167,25 @@ def run_sim(outdir: Path) -> None:
         print(name, "ok", flush=True)
 
 
+def run_wired(outdir: Path) -> None:
+    """The public path: Simulation(backend="cuda").run(...) against the CPU, with a motion
+    change, a gravity change and particle removal in between (all host-side changes)."""
+    out = {}
+    for tag in ("cpu", "cuda"):
+        sim = settle()
+        if tag == "cuda":
+            sim = dc.Simulation(sim.scene, rolling_model="epsd", backend="cuda")
+        sim.run(steps=150)
+        sim.set_motion(0, dc.Motion(velocity=(0.0, 0.0, -0.1), start=sim.time))
+        sim.gravity = (0.0, 1.0, -9.81)
+        sim.remove_particles([3])
+        sim.run(steps=150)
+        st = sim.state()
+        out[f"{tag}_pos"], out[f"{tag}_vel"], out[f"{tag}_ids"] = st.positions, st.velocities, st.ids
+    np.savez(outdir / "wired.npz", **out)
+    print("wired ok", flush=True)
+
+
 # --------------------------------------------------------------------------- PTX
 def run_ptx(cc=(9, 0)) -> int:
     """Compile every kernel for a real GPU with the toolchain only (no driver, no device)."""
@@ -208,6 +227,8 @@ if __name__ == "__main__":
     mode = sys.argv[1]
     if mode == "sim":
         run_sim(Path(sys.argv[2]))
+    elif mode == "wired":
+        run_wired(Path(sys.argv[2]))
     elif mode == "ptx":
         sys.exit(run_ptx())
     else:

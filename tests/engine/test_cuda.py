@@ -140,3 +140,27 @@ def test_import_never_initialises_cuda():
     proc = subprocess.run([sys.executable, "-W", "error", "-c", code], env=env, capture_output=True, text=True,
                           timeout=120)
     assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+def test_simulation_backend_cuda_matches_cpu(tmp_path):
+    """Simulation(backend="cuda") through its public run(), with host-side changes between runs."""
+    proc = _run(["wired", str(tmp_path)], sim=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    z = dict(np.load(tmp_path / "wired.npz"))
+    assert np.array_equal(z["cpu_ids"], z["cuda_ids"]) and len(z["cpu_ids"]) == 9
+    _close(z["cpu_pos"], z["cuda_pos"], "positions")
+    _close(z["cpu_vel"], z["cuda_vel"], "velocities")
+
+
+def test_backend_cuda_without_gpu_is_a_clear_error():
+    proc = subprocess.run([sys.executable, "-c", "import demcal as dc, numpy as np\n"
+                           "m = dc.Material('a', density=1e3, youngs_modulus=1e7)\n"
+                           "s = dc.Scene(); s.interaction(m, m, restitution=0.5, static_friction=0.3)\n"
+                           "s.add_spheres([[0, 0, 0]], [1e-3], material=m)\n"
+                           "dc.Simulation(s, backend='cuda')"],
+                          env={k: v for k, v in os.environ.items() if k != "NUMBA_ENABLE_CUDASIM"},
+                          capture_output=True, text=True, timeout=120)
+    if _have_gpu():
+        pytest.skip("a GPU is present")
+    assert proc.returncode != 0
+    assert "backend='cpu'" in proc.stderr

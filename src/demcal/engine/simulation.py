@@ -35,6 +35,7 @@ from demcal.scene.scene import Scene, WallGroup
 
 ROLLING_MODELS = {"none": _cpu.ROLLING_NONE, "standard": _cpu.ROLLING_STANDARD, "epsd": _cpu.ROLLING_EPSD}
 ON_LOST = ("error", "remove")
+BACKENDS = ("cpu", "cuda")
 HIST_COLS = 6  # tangential displacement (3) + rolling spring moment (3)
 SERIAL_BELOW = 1500  # particles: below this a run uses one thread unless ``threads`` is given
 
@@ -67,18 +68,21 @@ class Simulation:
     skin: neighbour-list skin (m); default 0.1 of the largest diameter.
     max_overlap_fraction: stop when an overlap exceeds this fraction of the smaller radius.
     on_lost: "error" or "remove" for particles that leave ``scene.domain``.
-    threads: Numba threads (default: all).
+    threads: Numba threads (default: one below 1500 particles, else all).
+    backend: "cpu" (Numba) or "cuda" (numba-cuda on an NVIDIA GPU, same physics and results).
     """
 
     def __init__(self, scene: Scene, time_step: float | None = None, *, time_step_fraction: float = 0.2,
                  rolling_model: str = "standard", skin: float | None = None,
                  max_overlap_fraction: float = 0.25, on_lost: str = "error", threads: int | None = None,
                  contact: ContactOptions | None = None, impact_speed: float | None = None,
-                 steps_per_contact: int = 20):
+                 steps_per_contact: int = 20, backend: str = "cpu"):
         if not isinstance(scene, Scene):
             raise bad_value("scene", scene, "a demcal.Scene")
         if rolling_model not in ROLLING_MODELS:
             raise bad_value("rolling_model", rolling_model, f"one of {sorted(ROLLING_MODELS)}")
+        if backend not in BACKENDS:
+            raise bad_value("backend", backend, f"one of {BACKENDS}")
         if on_lost not in ON_LOST:
             raise bad_value("on_lost", on_lost, f"one of {ON_LOST}")
         if not (0 < max_overlap_fraction <= 1):
@@ -154,8 +158,16 @@ class Simulation:
         self._set_particles(pos, rad, mat, vel, om, np.arange(len(rad), dtype=np.int64))
         self._next_id = len(rad)
         self._domain = self._auto_domain() if scene.domain is None else np.asarray(scene.domain, float)
+        self.backend = backend
+        self._stepper = None
+        self._device_stale = True
         self._rebuild(None)
         self._setup_forces()
+        if backend == "cuda":
+            from demcal.engine import _cuda  # imported only here: importing demcal never loads CUDA
+
+            self._stepper = _cuda.make_stepper(self)
+            self._device_stale = False
 
     # ------------------------------------------------------------------ set-up helpers
     def _rayleigh(self, rad, mat) -> float:
@@ -228,6 +240,7 @@ class Simulation:
             if not 0 <= k < len(self.scene.walls):
                 raise bad_value("walls", k, f"a wall index 0..{len(self.scene.walls) - 1}")
             self._apply_motion(k, motion)
+        self._device_stale = True
 
     def wall_origin(self, walls: WallGroup | int) -> np.ndarray:
         """Current reference point of the (first) wall of a group (m)."""
@@ -280,6 +293,7 @@ class Simulation:
         self._nb = (start, nj, rs, rk, hist, np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)))
         self._pos_ref = self._pos.copy()
         self.rebuild_count += 1
+        self._device_stale = True
 
     def _old_list(self):
         return self._nb[0], self._nb[1], self._nb[4]
@@ -290,6 +304,7 @@ class Simulation:
                 self._whist)
 
     def _setup_forces(self) -> None:
+        self._device_stale = True
         if self._n == 0:
             return
         _cpu.compute_forces(self._n, self._pos, self._vel, self._om, self._rad, self._mass, self._mat,
@@ -424,12 +439,19 @@ class Simulation:
                 self.step_count += chunk
                 self.time += chunk * dt
                 continue
-            done, t_new, status, idx, val = _cpu.advance(
-                chunk, pending, self.time, dt, self._n, self._pos, self._vel, self._om, self._rad,
-                self._mass, self._inv_mass, self._inv_inertia, self._mat, self._force, self._torque,
-                self._gravity, self._pos_ref, self.skin, self._nb, self._walls_tuple(), self._tables,
-                self._opts, self._domain[0], self._domain[1], self.max_overlap_fraction, self._disp2,
-                self._bad, self._row_overlap, self._row_contacts)
+            if self._stepper is not None:
+                if self._device_stale:
+                    self._stepper.sync_to_device()
+                    self._device_stale = False
+                done, t_new, status, idx, val = self._stepper.advance(chunk, pending, self.time)
+                self._stepper.sync_to_host()  # records, callbacks, guards and rebuilds read host arrays
+            else:
+                done, t_new, status, idx, val = _cpu.advance(
+                    chunk, pending, self.time, dt, self._n, self._pos, self._vel, self._om, self._rad,
+                    self._mass, self._inv_mass, self._inv_inertia, self._mat, self._force, self._torque,
+                    self._gravity, self._pos_ref, self.skin, self._nb, self._walls_tuple(), self._tables,
+                    self._opts, self._domain[0], self._domain[1], self.max_overlap_fraction, self._disp2,
+                    self._bad, self._row_overlap, self._row_contacts)
             self._particle_steps += done * self._n
             self.step_count += done
             self.time = self.step_count * dt
@@ -669,6 +691,7 @@ class Simulation:
             fr.radii = np.array(fm["radii"], dtype=float)
             fr.inserted, fr.events = fm["inserted"], fm["events"]
             fr.rng.bit_generator.state = fm["rng"]
+        self._device_stale = True
 
     def contact_forces(self) -> dict[str, np.ndarray]:
         """Particle-particle contacts now: i, j (indices into state arrays), force on i (N)."""
