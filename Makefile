@@ -12,7 +12,7 @@ $(BIN)/.installed: pyproject.toml
 	touch $@
 
 run: $(BIN)/.installed
-	$(BIN)/demcal example rapeseed-pile --output examples/rapeseed_pile/output
+	$(BIN)/demcal calibrate examples/rapeseed/project.toml --quick --workers 2
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q
