@@ -21,6 +21,8 @@ from numba import njit, prange
 from demcal.contact import laws
 
 _DP = laws.DAMPING_PREFACTOR
+_jkr_radius = njit(cache=True)(laws.jkr_contact_radius)
+_jkr_break = njit(cache=True)(laws.jkr_critical_overlap)
 
 ROLLING_NONE = 0
 ROLLING_STANDARD = 1
@@ -211,17 +213,26 @@ def _rotate_keep_length(hx, hy, hz, nx, ny, nz):
 
 @njit(cache=True)
 def _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
-             r_star, m_star, i_roll, E_star, G_star, beta, mu_s, mu_r, hist, k, dt_hist,
+             r_star, m_star, i_roll, E_star, G_star, beta, mu_s, mu_r, gamma, hist, k, dt_hist,
              rolling_model, rolling_damping, clip_normal, coulomb_on_total, wall):
     """Force on i and torques on i and j of one contact; updates hist[k] in place.
 
     hist[k, 0:3] tangential displacement; hist[k, 3:6] rolling spring moment (EPSD).
-    Returns (fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn_elastic).
+    With surface energy gamma > 0 the normal force is EDEM's JKR law (physics.md §3, valid
+    down to the negative overlap delta_c); friction and rolling resistance then scale with
+    its repulsive part 4 E* a^3 / (3 R*), and the stiffnesses use the JKR contact radius a.
+    Returns (fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, f_repulsive).
     """
     vn = vrx * nx + vry * ny + vrz * nz
     vtx, vty, vtz = vrx - vn * nx, vry - vn * ny, vrz - vn * nz
-    a = math.sqrt(r_star * delta)
-    fn_el = (4.0 / 3.0) * E_star * a * delta
+    if gamma > 0.0:
+        a = _jkr_radius(E_star, r_star, gamma, delta)
+        f_rep = 4.0 * E_star * a * a * a / (3.0 * r_star)
+        fn_el = f_rep - 4.0 * math.sqrt(math.pi * gamma * E_star) * a * math.sqrt(a)
+    else:
+        a = math.sqrt(r_star * delta)
+        fn_el = (4.0 / 3.0) * E_star * a * delta
+        f_rep = fn_el
     s_n = 2.0 * E_star * a
     c_n = -_DP * beta * math.sqrt(s_n * m_star)
     fn = fn_el - c_n * vn
@@ -237,7 +248,10 @@ def _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy
     ftx = -s_t * hx - c_t * vtx
     fty = -s_t * hy - c_t * vty
     ftz = -s_t * hz - c_t * vtz
-    f_lim = mu_s * (abs(fn) if coulomb_on_total else fn_el)
+    if gamma > 0.0:
+        f_lim = mu_s * f_rep  # EDEM: "the positive repulsive part of the JKR normal force"
+    else:
+        f_lim = mu_s * (abs(fn) if coulomb_on_total else fn_el)
     ft2 = ftx * ftx + fty * fty + ftz * ftz
     if ft2 > f_lim * f_lim:
         sc = f_lim / math.sqrt(ft2)
@@ -260,14 +274,14 @@ def _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy
         if rolling_model == ROLLING_STANDARD:
             wi = math.sqrt(wix * wix + wiy * wiy + wiz * wiz)
             if wi > 0.0:
-                s = -mu_r * fn_el * rci / wi
+                s = -mu_r * f_rep * rci / wi
                 tix += s * wix
                 tiy += s * wiy
                 tiz += s * wiz
             if not wall:
                 wj = math.sqrt(wjx * wjx + wjy * wjy + wjz * wjz)
                 if wj > 0.0:
-                    s = -mu_r * fn_el * rcj / wj
+                    s = -mu_r * f_rep * rcj / wj
                     tjx += s * wjx
                     tjy += s * wjy
                     tjz += s * wjz
@@ -278,11 +292,11 @@ def _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy
             wry -= d * ny
             wrz -= d * nz
             mx, my, mz = _rotate_keep_length(hist[k, 3], hist[k, 4], hist[k, 5], nx, ny, nz)
-            k_r = 2.25 * (fn_el / delta) * mu_r * mu_r * r_star * r_star
+            k_r = 2.25 * (4.0 / 3.0) * E_star * a * mu_r * mu_r * r_star * r_star  # k_n = F_n/delta
             mx -= k_r * wrx * dt_hist
             my -= k_r * wry * dt_hist
             mz -= k_r * wrz * dt_hist
-            m_max = mu_r * r_star * fn_el
+            m_max = mu_r * r_star * f_rep
             m2 = mx * mx + my * my + mz * mz
             full = m2 > m_max * m_max
             if full:
@@ -304,12 +318,12 @@ def _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy
             tjx -= mx
             tjy -= my
             tjz -= mz
-    return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, tix, tiy, tiz, tjx, tjy, tjz, fn_el)
+    return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, tix, tiy, tiz, tjx, tjy, tjz, f_rep)
 
 
 @njit(cache=True)
 def pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
-             E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+             E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model, rolling_damping,
              clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap, row_contacts):
     """Contact forces of the listed pairs (i, j > i) of particle i, one result per pair entry.
 
@@ -326,7 +340,12 @@ def pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
         rj = rad[j]
         rsum = ri + rj
         d2 = dx * dx + dy * dy + dz * dz
-        if d2 >= rsum * rsum:
+        matj = mat[j]
+        gam = gamma[mati, matj]
+        reach = rsum
+        if gam > 0.0 and d2 >= rsum * rsum:  # JKR: cohesion acts across a small gap
+            reach = rsum - _jkr_break(E_star[mati, matj], ri * rj / rsum, gam)
+        if d2 >= reach * reach:
             for c in range(hist.shape[1]):
                 hist[k, c] = 0.0
             for c in range(3):
@@ -354,16 +373,15 @@ def pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
         m_star = mi * mj / (mi + mj)
         r_star = ri * rj / rsum
         i_roll = 1.0 / (1.0 / (1.4 * mi * ri * ri) + 1.0 / (1.4 * mj * rj * rj))
-        matj = mat[j]
         res = _contact(delta, nx, ny, nz, rci, rcj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
                        r_star, m_star, i_roll, E_star[mati, matj], G_star[mati, matj],
-                       beta[mati, matj], mu_s[mati, matj], mu_r[mati, matj], hist, k, dt_hist,
+                       beta[mati, matj], mu_s[mati, matj], mu_r[mati, matj], gam, hist, k, dt_hist,
                        rolling_model, rolling_damping, clip_normal, coulomb_on_total, False)
         pf[k, 0], pf[k, 1], pf[k, 2] = res[0], res[1], res[2]
         pti[k, 0], pti[k, 1], pti[k, 2] = res[3], res[4], res[5]
         ptj[k, 0], ptj[k, 1], ptj[k, 2] = res[6], res[7], res[8]
         ncont += 1
-        ov = delta / min(ri, rj)
+        ov = max(delta, 0.0) / min(ri, rj)
         if ov > worst:
             worst = ov
     row_overlap[i] = worst
@@ -372,12 +390,12 @@ def pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
 
 @njit(parallel=True, cache=True)
 def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
-                E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+                E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model, rolling_damping,
                 clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap, row_contacts):
     """Contact forces of every listed pair; results per pair entry (no write races)."""
     for i in prange(n):
         pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, E_star, G_star, beta, mu_s, mu_r,
-                 dt_hist, rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever,
+                 gamma, dt_hist, rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever,
                  pf, pti, ptj, row_overlap, row_contacts)
 
 
@@ -439,7 +457,7 @@ def wall_distances(kind, origin, e1, e2, e3, params, pos, rad):
 def gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity,
                nbr_start, rev_start, rev_k, pf, pti, ptj,
                wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint, wactive, whist,
-               E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+               E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model, rolling_damping,
                clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts):
     """Pair sums, wall contacts and gravity of particle i (shared by the CPU and CUDA kernels)."""
     nw = wkind.shape[0]
@@ -471,7 +489,10 @@ def gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity,
         cx, cy, cz, nx, ny, nz, dist = _wall_closest(wkind[w], worigin[w], we1[w], we2[w], we3[w],
                                                      wparams[w], x, y, z)
         delta = ri - dist
-        if delta <= 0.0:
+        mw = wmat[w]
+        gam = gamma[mat[i], mw]
+        edge = _jkr_break(E_star[mat[i], mw], ri, gam) if gam > 0.0 else 0.0
+        if delta <= edge:
             for c in range(whist.shape[2]):
                 whist[i, w, c] = 0.0
             continue
@@ -489,10 +510,9 @@ def gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity,
         vrx = vel[i, 0] - vwx - rci * (wiy * nz - wiz * ny)
         vry = vel[i, 1] - vwy - rci * (wiz * nx - wix * nz)
         vrz = vel[i, 2] - vwz - rci * (wix * ny - wiy * nx)
-        mw = wmat[w]
         res = _contact(delta, nx, ny, nz, rci, 0.0, vrx, vry, vrz, wix, wiy, wiz, 0.0, 0.0, 0.0,
                        ri, mi, 1.4 * mi * ri * ri, E_star[mat[i], mw], G_star[mat[i], mw],
-                       beta[mat[i], mw], mu_s[mat[i], mw], mu_r[mat[i], mw], whist[i], w, dt_hist,
+                       beta[mat[i], mw], mu_s[mat[i], mw], mu_r[mat[i], mw], gam, whist[i], w, dt_hist,
                        rolling_model, rolling_damping, clip_normal, coulomb_on_total, True)
         fx += res[0]
         fy += res[1]
@@ -501,7 +521,7 @@ def gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity,
         ty += res[4]
         tz += res[5]
         ncont += 1
-        ov = delta / ri
+        ov = max(delta, 0.0) / ri
         if ov > worst:
             worst = ov
     row_overlap[i] = worst
@@ -514,14 +534,14 @@ def gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity,
 def gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity,
                   nbr_start, rev_start, rev_k, pf, pti, ptj,
                   wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint, wactive, whist,
-                  E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+                  E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model, rolling_damping,
                   clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts):
     """Sum pair forces onto particles, add wall contacts and gravity (one thread per particle)."""
     for i in prange(n):
         gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity, nbr_start, rev_start, rev_k,
                    pf, pti, ptj, wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint,
-                   wactive, whist, E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
-                   clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts)
+                   wactive, whist, E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model,
+                   rolling_damping, clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts)
 
 
 # --------------------------------------------------------------------------- integration
@@ -643,14 +663,14 @@ def _forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nb, wall
             row_overlap, row_contacts):
     nbr_start, nbr_j, rev_start, rev_k, hist, pf, pti, ptj = nb
     wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint, wstart, wend, wactive, whist = walls
-    E_star, G_star, beta, mu_s, mu_r = tables
+    E_star, G_star, beta, mu_s, mu_r, gamma = tables
     rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever = opts
     pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, E_star, G_star, beta,
-                     mu_s, mu_r, dt_hist, rolling_model, rolling_damping, clip_normal, coulomb_on_total,
+                     mu_s, mu_r, gamma, dt_hist, rolling_model, rolling_damping, clip_normal, coulomb_on_total,
                      reduced_lever, pf, pti, ptj, row_overlap, row_contacts)
     gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nbr_start, rev_start,
                        rev_k, pf, pti, ptj, wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang,
-                       waxis, wpoint, wactive, whist, E_star, G_star, beta, mu_s, mu_r, dt_hist,
+                       waxis, wpoint, wactive, whist, E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist,
                        rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever,
                        row_overlap, row_contacts)
 

@@ -114,14 +114,14 @@ def k_kick_drift(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, p
 
 @cuda.jit
 def k_pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
-                  E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+                  E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model, rolling_damping,
                   clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap, row_contacts, ictl):
     """Contact forces of the listed pairs of particle i (one thread per row, as ``_cpu.pair_forces``)."""
     i = cuda.grid(1)
     if i >= n or ictl[C_STATUS] != STATUS_OK or ictl[C_REBUILD] != 0:
         return
     _pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, E_star, G_star, beta, mu_s, mu_r,
-              dt_hist, rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever,
+              gamma, dt_hist, rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever,
               pf, pti, ptj, row_overlap, row_contacts)
 
 
@@ -129,7 +129,7 @@ def k_pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
 def k_gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity,
                     nbr_start, rev_start, rev_k, pf, pti, ptj,
                     wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint, wactive, whist,
-                    E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
+                    E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model, rolling_damping,
                     clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts, ictl):
     """Pair sums, wall contacts and gravity of particle i (as ``_cpu.gather_forces``, same order)."""
     i = cuda.grid(1)
@@ -137,8 +137,8 @@ def k_gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity,
         return
     _gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity, nbr_start, rev_start, rev_k,
                 pf, pti, ptj, wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint,
-                wactive, whist, E_star, G_star, beta, mu_s, mu_r, dt_hist, rolling_model, rolling_damping,
-                clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts)
+                wactive, whist, E_star, G_star, beta, mu_s, mu_r, gamma, dt_hist, rolling_model,
+                rolling_damping, clip_normal, coulomb_on_total, reduced_lever, row_overlap, row_contacts)
 
 
 @cuda.jit
@@ -175,7 +175,7 @@ _PARTICLE = (("_pos", True), ("_vel", True), ("_om", True), ("_force", True), ("
              ("_gravity", False))
 _NB = ("nbr_start", "nbr_j", "rev_start", "rev_k", "hist", "pf", "pti", "ptj")
 _NB_MUTABLE = ("hist", "pf", "pti", "ptj")
-_TABLES = ("E_star", "G_star", "beta", "mu_s", "mu_r")
+_TABLES = ("E_star", "G_star", "beta", "mu_s", "mu_r", "gamma")
 
 
 def host_arrays(sim) -> dict[str, np.ndarray]:

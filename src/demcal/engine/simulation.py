@@ -105,14 +105,8 @@ class Simulation:
         self._snapshots: list[tuple[float, str]] = []
 
         pairs = scene.resolved_pairs()
-        for (a, b), it in pairs.items():
-            if it.surface_energy > 0:
-                raise ConfigError(
-                    f"surface_energy = {it.surface_energy} for ({scene.materials[a].name!r}, "
-                    f"{scene.materials[b].name!r}) needs the JKR cohesion model, which this engine does not "
-                    "have yet; set surface_energy = 0")
         t = build_pair_tables(scene.materials, pairs)
-        self._tables = (t.E_star, t.G_star, t.beta, t.static_friction, t.rolling_friction)
+        self._tables = (t.E_star, t.G_star, t.beta, t.static_friction, t.rolling_friction, t.surface_energy)
         self._opts = (ROLLING_MODELS[rolling_model], float(self.contact.rolling_damping),
                       bool(self.contact.clip_normal_force), bool(self.contact.coulomb_on_total),
                       bool(self.contact.reduced_lever_arm))
