@@ -5,7 +5,9 @@ Each experiment module has typed parameters with the papers' defaults and
 the final state and pictures; ``replicates=n`` runs n seeds and reports mean and SD.
 
 * :mod:`~demcal.experiments.lifted_cylinder` — hollow cylinder lifted off a plate (seed 002).
-* :mod:`~demcal.experiments.drop` — one sphere dropped on a plate; rebound height.
+* :mod:`~demcal.experiments.funnel` — particles poured through a funnel onto a base disc (seed 000).
+* :mod:`~demcal.experiments.drop` — one sphere dropped on a plate or on a bed; rebound height.
+* :mod:`~demcal.experiments.incline` — sliding angle on a tilted plate; ramp roll-out (Eq. 10).
 * :mod:`~demcal.experiments.pile` — angle of a simulated pile: particle profiles in several
   planes fitted with :func:`demcal.measurements.repose.fit_flank`, and a rendered silhouette
   measured by the photo pipeline.

@@ -126,7 +126,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
     sim = dc.Simulation(scene, rolling_model=rolling_model, on_lost="remove", threads=threads,
                         time_step_fraction=time_step_fraction)
     watch, flags = Stopwatch(), []
-    r_top, r_out = p.top_diameter / 2, p.outlet_diameter / 2
+    r_top = p.top_diameter / 2
 
     def in_funnel(st) -> np.ndarray:
         z = st.positions[:, 2]
