@@ -113,6 +113,13 @@ class Simulation:
         self._gravity = scene.gravity.astype(np.float64).copy()
 
         pos, rad, mat, vel, om = scene.particle_arrays()
+        body = np.full(len(rad), -1, dtype=np.int64)
+        cl = scene.clump_arrays()
+        self._setup_bodies(cl, first_row=len(rad))
+        if len(cl["rad"]):
+            pos, rad = np.concatenate([pos, cl["pos"]]), np.concatenate([rad, cl["rad"]])
+            mat, vel = np.concatenate([mat, cl["mat"].astype(mat.dtype)]), np.concatenate([vel, cl["vel"]])
+            om, body = np.concatenate([om, cl["om"]]), np.concatenate([body, cl["body"].astype(np.int64)])
         self._factories = [_FactoryRun(f, scene) for f in scene.factories]
         radii_all = [rad] + [fr.radii for fr in self._factories]
         rad_all = np.concatenate(radii_all) if radii_all else rad
@@ -149,7 +156,7 @@ class Simulation:
                           "use a smaller time_step or time_step_fraction", TimeStepWarning, stacklevel=2)
 
         self._setup_walls()
-        self._set_particles(pos, rad, mat, vel, om, np.arange(len(rad), dtype=np.int64))
+        self._set_particles(pos, rad, mat, vel, om, np.arange(len(rad), dtype=np.int64), body)
         self._next_id = len(rad)
         self._domain = self._auto_domain() if scene.domain is None else np.asarray(scene.domain, float)
         self.backend = backend
@@ -158,6 +165,8 @@ class Simulation:
         self._rebuild(None)
         self._setup_forces()
         if backend == "cuda":
+            if len(self._bmass):
+                raise ConfigError("backend='cuda' does not run multi-sphere clumps yet: use backend='cpu'")
             from demcal.engine import _cuda  # imported only here: importing demcal never loads CUDA
 
             self._stepper = _cuda.make_stepper(self)
@@ -241,8 +250,34 @@ class Simulation:
         k = walls.indices[0] if isinstance(walls, WallGroup) else int(walls)
         return self._worigin[k].copy()
 
-    def _set_particles(self, pos, rad, mat, vel, om, ids) -> None:
+    def _setup_bodies(self, cl: dict, first_row: int) -> None:
+        """Rigid-body arrays of the clumps; their rows follow the ``first_row`` free spheres."""
+        from demcal.particles.shapes import quaternion_to_matrix
+
+        nb = len(cl["bmass"])
+        counts = cl["bcount"].astype(np.int64)
+        self._bpos = np.ascontiguousarray(cl["bpos"], dtype=float).reshape(nb, 3)
+        self._bvel = np.ascontiguousarray(cl["bvel"], dtype=float).reshape(nb, 3)
+        self._bq = np.ascontiguousarray(cl["bq"], dtype=float).reshape(nb, 4)
+        self._bomega = np.ascontiguousarray(cl["bomega"], dtype=float).reshape(nb, 3)
+        self._bmass = np.ascontiguousarray(cl["bmass"], dtype=float)
+        self._binertia = np.ascontiguousarray(cl["binertia"], dtype=float).reshape(nb, 3)
+        self._bstart = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        self._bmembers = np.arange(first_row, first_row + int(counts.sum()), dtype=np.int64)
+        self._boffset = np.ascontiguousarray(cl["boffset"], dtype=float).reshape(-1, 3)
+        # L = R diag(I) R^T w in the space frame
+        rot = quaternion_to_matrix(self._bq) if nb else np.zeros((0, 3, 3))
+        wb = np.einsum("nji,nj->ni", rot, self._bomega)
+        self._bL = np.ascontiguousarray(np.einsum("nij,nj->ni", rot, wb * self._binertia)).reshape(nb, 3)
+
+    def _bodies_tuple(self):
+        return (self._bpos, self._bvel, self._bq, self._bL, self._bomega, self._bmass, self._binertia,
+                self._bstart, self._bmembers, self._boffset)
+
+    def _set_particles(self, pos, rad, mat, vel, om, ids, body=None) -> None:
         self._n = len(rad)
+        self._body = (np.full(self._n, -1, dtype=np.int64) if body is None
+                      else np.ascontiguousarray(body, dtype=np.int64))
         self._pos = np.ascontiguousarray(pos, dtype=np.float64)
         self._vel = np.ascontiguousarray(vel, dtype=np.float64)
         self._om = np.ascontiguousarray(om, dtype=np.float64)
@@ -253,6 +288,12 @@ class Simulation:
         self._mass = dens * (4.0 / 3.0) * np.pi * self._rad**3
         self._inv_mass = 1.0 / self._mass
         self._inv_inertia = 1.0 / (0.4 * self._mass * self._rad**2)
+        member = self._body >= 0
+        if member.any():
+            # clump rows: the body's mass in contacts (m*), integrated by the body kernels
+            self._mass[member] = self._bmass[self._body[member]]
+            self._inv_mass[member] = 0.0
+            self._inv_inertia[member] = 0.0
         n, nw = self._n, len(self.scene.walls)
         if not hasattr(self, "_force") or len(self._force) != n:
             self._force = np.zeros((n, 3))
@@ -278,7 +319,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ neighbour list
     def _rebuild(self, old) -> None:
-        nb = _cpu.build_neighbours(self._pos, self._rad, self._n, self.skin, self._cell)
+        nb = _cpu.build_neighbours(self._pos, self._rad, self._body, self._n, self.skin, self._cell)
         start, nj, rs, rk = nb
         m = len(nj)
         hist = np.zeros((m, HIST_COLS))
@@ -307,7 +348,14 @@ class Simulation:
 
     # ------------------------------------------------------------------ particle changes
     def _remove(self, keep: np.ndarray) -> None:
-        """Drop particles where ``keep`` is False, keeping every other contact history."""
+        """Drop particles where ``keep`` is False (a clump goes whole), keeping every other
+        contact history."""
+        keep = keep.copy()
+        if len(self._bmass):
+            member = self._body >= 0
+            lost_bodies = np.unique(self._body[member & ~keep])
+            keep &= ~np.isin(self._body, lost_bodies)
+            self._drop_bodies(lost_bodies, keep)
         start, nj, hist = self._old_list()
         n = self._n
         newidx = np.cumsum(keep) - 1
@@ -320,10 +368,27 @@ class Simulation:
         old = (new_start, new_j, hist[ek])
         self._whist = self._whist[keep]
         f, t = self._force[keep], self._torque[keep]
+        body = self._body[keep]
+        if len(self._bmass):
+            self._bmembers = newidx[self._bmembers].astype(np.int64)
+            alive = body >= 0
+            body[alive] = np.searchsorted(self._body_ids_kept, body[alive])
         self._set_particles(self._pos[keep], self._rad[keep], self._mat[keep], self._vel[keep],
-                            self._om[keep], self._ids[keep])
+                            self._om[keep], self._ids[keep], body)
         self._force, self._torque = f, t
         self._rebuild(old)
+
+    def _drop_bodies(self, lost: np.ndarray, keep_rows: np.ndarray) -> None:
+        nb = len(self._bmass)
+        alive = ~np.isin(np.arange(nb), lost)
+        counts = np.diff(self._bstart)
+        member_alive = np.repeat(alive, counts)
+        self._body_ids_kept = np.flatnonzero(alive)
+        for name in ("_bpos", "_bvel", "_bq", "_bL", "_bomega", "_bmass", "_binertia"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[alive]))
+        self._bmembers = self._bmembers[member_alive]
+        self._boffset = np.ascontiguousarray(self._boffset[member_alive])
+        self._bstart = np.concatenate([[0], np.cumsum(counts[alive])]).astype(np.int64)
 
     def _append(self, pos, rad, mat, vel) -> None:
         start, nj, hist = self._old_list()
@@ -337,7 +402,8 @@ class Simulation:
         t = np.concatenate([self._torque, np.zeros((k, 3))])
         self._set_particles(np.concatenate([self._pos, pos]), np.concatenate([self._rad, rad]),
                             np.concatenate([self._mat, mat]), np.concatenate([self._vel, vel]),
-                            np.concatenate([self._om, np.zeros((k, 3))]), np.concatenate([self._ids, ids]))
+                            np.concatenate([self._om, np.zeros((k, 3))]), np.concatenate([self._ids, ids]),
+                            np.concatenate([self._body, np.full(k, -1, dtype=np.int64)]))
         self._force, self._torque = f, t
         self._rebuild(old)
         # new particles need their forces before the next half-kick
@@ -445,7 +511,7 @@ class Simulation:
                     self._mass, self._inv_mass, self._inv_inertia, self._mat, self._force, self._torque,
                     self._gravity, self._pos_ref, self.skin, self._nb, self._walls_tuple(), self._tables,
                     self._opts, self._domain[0], self._domain[1], self.max_overlap_fraction, self._disp2,
-                    self._bad, self._row_overlap, self._row_contacts)
+                    self._bad, self._row_overlap, self._row_contacts, self._bodies_tuple())
             self._particle_steps += done * self._n
             self.step_count += done
             self.time = self.step_count * dt
@@ -567,8 +633,7 @@ class Simulation:
     # ------------------------------------------------------------------ results
     def _record(self) -> None:
         s = self.state()
-        ke_t = 0.5 * float(np.sum(s.masses * np.sum(s.velocities**2, axis=1))) if s.count else 0.0
-        ke_r = s.kinetic_energy() - ke_t if s.count else 0.0
+        ke_t, ke_r = s.kinetic_energy_parts() if s.count else (0.0, 0.0)
         z = float(np.mean(self._row_contacts)) if s.count else 0.0
         ov = float(self._row_overlap.max()) if s.count else 0.0
         rec = (self.time, s.count, ke_t, ke_r, z, ov)
@@ -591,7 +656,15 @@ class Simulation:
         return State(time=self.time, positions=self._pos.copy(), velocities=self._vel.copy(),
                      angular_velocities=self._om.copy(), radii=self._rad.copy(), masses=self._mass.copy(),
                      material_ids=self._mat.copy(), ids=self._ids.copy(), forces=self._force.copy(),
-                     torques=self._torque.copy(), contacts=self._row_contacts.copy())
+                     torques=self._torque.copy(), contacts=self._row_contacts.copy(), body_ids=self._body.copy(),
+                     bodies=self.bodies())
+
+    def bodies(self) -> dict[str, np.ndarray]:
+        """Rigid clumps now: positions (COM, m), orientations (unit quaternions w, x, y, z),
+        velocities, angular_velocities (space frame), masses, principal_inertia."""
+        return {"positions": self._bpos.copy(), "orientations": self._bq.copy(), "velocities": self._bvel.copy(),
+                "angular_velocities": self._bomega.copy(), "masses": self._bmass.copy(),
+                "principal_inertia": self._binertia.copy()}
 
     def save_snapshot(self, folder, *, vtk: bool = True, npz: bool = True) -> dict[str, Path]:
         """Write the current state to ``folder``: particles (.vtp, radius/velocity/omega/
@@ -628,7 +701,9 @@ class Simulation:
 
     _CHECKPOINT_ARRAYS = ("_pos", "_vel", "_om", "_rad", "_mat", "_ids", "_force", "_torque", "_pos_ref",
                           "_whist", "_worigin", "_we1", "_we2", "_we3", "_wvel", "_wang", "_waxis", "_wpoint",
-                          "_wstart", "_wend", "_wactive", "_row_overlap", "_row_contacts")
+                          "_wstart", "_wend", "_wactive", "_row_overlap", "_row_contacts", "_body",
+                          "_bpos", "_bvel", "_bq", "_bL", "_bomega", "_bmass", "_binertia", "_bstart", "_bmembers",
+                          "_boffset")
 
     def save_checkpoint(self, path) -> Path:
         """Write everything needed to continue this run exactly (state, contact histories, wall
@@ -671,8 +746,11 @@ class Simulation:
                                   f"{len(self._factories)}")
             arrays = {k: z[k] for k in z.files}
         self._whist = arrays["_whist"]
+        for name in ("_bpos", "_bvel", "_bq", "_bL", "_bomega", "_bmass", "_binertia", "_bstart", "_bmembers",
+                     "_boffset"):
+            setattr(self, name, np.ascontiguousarray(arrays[name]))
         self._set_particles(arrays["_pos"], arrays["_rad"], arrays["_mat"], arrays["_vel"], arrays["_om"],
-                            arrays["_ids"])
+                            arrays["_ids"], arrays["_body"])
         for name in self._CHECKPOINT_ARRAYS:
             setattr(self, name, np.ascontiguousarray(arrays[name]))
         self._nb = tuple(np.ascontiguousarray(arrays[f"_nb{k}"]) for k in range(8))

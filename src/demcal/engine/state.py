@@ -25,14 +25,28 @@ class State:
     forces: np.ndarray
     torques: np.ndarray
     contacts: np.ndarray  # per particle: number of contacts (particles and walls)
+    body_ids: np.ndarray | None = None  # per sphere: clump index, -1 for a free sphere
+    bodies: dict | None = None  # rigid clumps (see Simulation.bodies)
 
     @property
     def count(self) -> int:
         return int(len(self.radii))
 
+    def kinetic_energy_parts(self) -> tuple[float, float]:
+        """(translational, rotational) kinetic energy (J): free spheres plus rigid clumps."""
+        free = np.ones(self.count, bool) if self.body_ids is None else self.body_ids < 0
+        m, r = self.masses[free], self.radii[free]
+        trans = 0.5 * float(np.sum(m * np.sum(self.velocities[free] ** 2, axis=1)))
+        rot = 0.5 * float(np.sum(0.4 * m * r**2 * np.sum(self.angular_velocities[free] ** 2, axis=1)))
+        b = self.bodies
+        if b is not None and len(b["masses"]):
+            from demcal.particles.shapes import quaternion_to_matrix
+
+            trans += 0.5 * float(np.sum(b["masses"] * np.sum(b["velocities"] ** 2, axis=1)))
+            wb = np.einsum("nji,nj->ni", quaternion_to_matrix(b["orientations"]), b["angular_velocities"])
+            rot += 0.5 * float(np.sum(b["principal_inertia"] * wb**2))
+        return trans, rot
+
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy (J)."""
-        trans = 0.5 * float(np.sum(self.masses * np.sum(self.velocities**2, axis=1)))
-        inertia = 0.4 * self.masses * self.radii**2
-        rot = 0.5 * float(np.sum(inertia * np.sum(self.angular_velocities**2, axis=1)))
-        return trans + rot
+        return sum(self.kinetic_energy_parts())

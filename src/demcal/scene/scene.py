@@ -16,6 +16,7 @@ from demcal.geometry import primitives as prim
 from demcal.geometry.motion import Motion
 from demcal.materials.params import MIXING_RULES, Interaction, Material, mix_interactions
 from demcal.particles.factory import ParticleFactory
+from demcal.particles.shapes import ClumpTemplate
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,7 @@ class Scene:
         self._vel: list[np.ndarray] = []
         self._omega: list[np.ndarray] = []
         self.factories: list[ParticleFactory] = []
+        self.clumps: list[dict] = []
 
     # --- materials -------------------------------------------------------------------
     @staticmethod
@@ -117,6 +119,8 @@ class Scene:
         for f in self.factories:
             k = self.material_index(f.material)
             counts[k] = counts.get(k, 0) + 2  # a factory creates several (count or mass)
+        for c in self.clumps:  # sub-spheres of different clumps meet
+            counts[c["material"]] = counts.get(c["material"], 0) + len(c["positions"])
         particle_mats = sorted(counts)
         wall_mats = sorted({self.material_index(w.material) for w in self.walls})
         out = {}
@@ -167,8 +171,8 @@ class Scene:
 
     @property
     def particle_count(self) -> int:
-        """Particles given explicitly (factories add more during the run)."""
-        return int(sum(len(p) for p in self._pos))
+        """Spheres and clumps given explicitly (factories add more during the run)."""
+        return int(sum(len(p) for p in self._pos)) + int(sum(len(c["positions"]) for c in self.clumps))
 
     def particle_arrays(self):
         """(positions, radii, material_ids, velocities, angular_velocities) stacked."""
@@ -177,6 +181,69 @@ class Scene:
             return z, np.zeros(0), np.zeros(0, np.int32), z.copy(), z.copy()
         return (np.concatenate(self._pos), np.concatenate(self._rad), np.concatenate(self._mat),
                 np.concatenate(self._vel), np.concatenate(self._omega))
+
+    def add_clumps(self, template: ClumpTemplate, positions, material: Material, *, orientations=None,
+                   velocities=None, angular_velocities=None, resolution: float | None = None) -> None:
+        """Add rigid multi-sphere particles: centres of mass ``positions`` (n, 3) m, unit
+        quaternions ``orientations`` (n, 4) as (w, x, y, z) of the template's principal frame
+        (default: identity), ``velocities`` (n, 3) m/s and ``angular_velocities`` (n, 3) rad/s."""
+        if not isinstance(template, ClumpTemplate):
+            raise bad_value("template", template, "a demcal.particles.shapes.ClumpTemplate")
+        pos = np.atleast_2d(np.asarray(positions, dtype=float))
+        n = len(pos)
+        if pos.shape != (n, 3) or not np.all(np.isfinite(pos)):
+            raise bad_value("positions", f"array of shape {pos.shape}", "finite (n, 3) positions in m")
+        if orientations is None:
+            q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+        else:
+            q = np.atleast_2d(np.asarray(orientations, dtype=float))
+            norm = np.linalg.norm(q, axis=1) if q.ndim == 2 else np.zeros(0)
+            if q.shape != (n, 4) or not np.all(np.isfinite(q)) or np.any(norm == 0):
+                raise bad_value("orientations", f"array of shape {q.shape}",
+                                f"({n}, 4) non-zero quaternions (w, x, y, z)")
+            q = q / norm[:, None]
+        mid = self.material_index(material)
+        props = template.mass_properties(material.density, resolution=resolution)
+        self.clumps.append({"template": template, "props": props, "material": mid, "positions": pos.copy(),
+                            "orientations": q, "velocities": self._vec_array("velocities", velocities, n),
+                            "angular_velocities": self._vec_array("angular_velocities", angular_velocities, n)})
+
+    def clump_arrays(self) -> dict[str, np.ndarray]:
+        """Sub-sphere rows and rigid-body arrays of every clump (see ``engine.simulation``)."""
+        from demcal.particles.shapes import quaternion_to_matrix
+
+        rows = {k: [] for k in ("pos", "rad", "mat", "vel", "om", "body")}
+        bodies = {k: [] for k in ("bpos", "bvel", "bq", "bomega", "bmass", "binertia", "boffset", "bcount")}
+        b0 = 0
+        for c in self.clumps:
+            props, n = c["props"], len(c["positions"])
+            rot = quaternion_to_matrix(c["orientations"])  # (n, 3, 3) body -> space
+            k = len(props.radii)
+            arm = np.einsum("nij,kj->nki", rot, props.offsets)  # (n, k, 3)
+            om = c["angular_velocities"]
+            rows["pos"].append((c["positions"][:, None, :] + arm).reshape(-1, 3))
+            rows["vel"].append((c["velocities"][:, None, :] + np.cross(om[:, None, :], arm)).reshape(-1, 3))
+            rows["om"].append(np.repeat(om, k, axis=0))
+            rows["rad"].append(np.tile(props.radii, n))
+            rows["mat"].append(np.full(n * k, c["material"], dtype=np.int32))
+            rows["body"].append(np.repeat(np.arange(b0, b0 + n), k))
+            bodies["bpos"].append(c["positions"])
+            bodies["bvel"].append(c["velocities"])
+            bodies["bq"].append(c["orientations"])
+            bodies["bomega"].append(om)
+            bodies["bmass"].append(np.full(n, props.mass))
+            bodies["binertia"].append(np.tile(props.principal_inertia, (n, 1)))
+            bodies["boffset"].append(np.tile(props.offsets, (n, 1)))
+            bodies["bcount"].append(np.full(n, k))
+            b0 += n
+        out = {}
+        for d in (rows, bodies):
+            for key, parts in d.items():
+                out[key] = np.concatenate(parts) if parts else np.zeros((0, 4 if key == "bq" else 3))
+        for key in ("rad", "body", "bmass", "bcount", "mat"):
+            if not self.clumps:
+                out[key] = np.zeros(0)
+        return out
 
     # --- walls -----------------------------------------------------------------------
     def _add(self, walls: list[prim.Wall], name: str) -> WallGroup:
