@@ -29,6 +29,7 @@ _LAZY = {
     "BoxRegion": "demcal.particles.factory",
     "CylinderRegion": "demcal.particles.factory",
     "ParticleFactory": "demcal.particles.factory",
+    "ClumpTemplate": "demcal.particles.shapes",
 }
 
 __all__ = ["__version__", *sorted(_LAZY)]
