@@ -38,6 +38,11 @@ WALL_PLANE = 0
 WALL_PLATE = 1
 WALL_FRUSTUM = 2
 WALL_DISC = 3
+WALL_TRIANGLE = 4  # origin = vertex a, e1 = b - a, e2 = c - a, e3 = unit normal, params[0] = mesh id
+
+TRI_FACE = 0
+TRI_EDGE = 1
+TRI_VERTEX = 2
 
 
 # --------------------------------------------------------------------------- neighbour list
@@ -403,9 +408,57 @@ def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
 
 # --------------------------------------------------------------------------- walls
 @njit(cache=True)
+def _triangle_closest(a, ab, ac, nrm, x, y, z):
+    """Closest point of triangle (a, a + ab, a + ac) to (x, y, z) (Ericson, Real-Time Collision
+    Detection §5.1.5): (cx, cy, cz, nx, ny, nz, distance, region) with region TRI_FACE,
+    TRI_EDGE or TRI_VERTEX; the normal points from the closest point to the query point."""
+    apx, apy, apz = x - a[0], y - a[1], z - a[2]
+    d1 = ab[0] * apx + ab[1] * apy + ab[2] * apz
+    d2 = ac[0] * apx + ac[1] * apy + ac[2] * apz
+    region = TRI_FACE
+    if d1 <= 0.0 and d2 <= 0.0:
+        v, w, region = 0.0, 0.0, TRI_VERTEX
+    else:
+        bpx, bpy, bpz = apx - ab[0], apy - ab[1], apz - ab[2]
+        d3 = ab[0] * bpx + ab[1] * bpy + ab[2] * bpz
+        d4 = ac[0] * bpx + ac[1] * bpy + ac[2] * bpz
+        cpx, cpy, cpz = apx - ac[0], apy - ac[1], apz - ac[2]
+        d5 = ab[0] * cpx + ab[1] * cpy + ab[2] * cpz
+        d6 = ac[0] * cpx + ac[1] * cpy + ac[2] * cpz
+        vc = d1 * d4 - d3 * d2
+        vb = d5 * d2 - d1 * d6
+        va = d3 * d6 - d5 * d4
+        if d3 >= 0.0 and d4 <= d3:
+            v, w, region = 1.0, 0.0, TRI_VERTEX
+        elif d6 >= 0.0 and d5 <= d6:
+            v, w, region = 0.0, 1.0, TRI_VERTEX
+        elif vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+            v, w, region = d1 / (d1 - d3), 0.0, TRI_EDGE
+        elif vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+            v, w, region = 0.0, d2 / (d2 - d6), TRI_EDGE
+        elif va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+            w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+            v, region = 1.0 - w, TRI_EDGE
+        else:
+            denom = 1.0 / (va + vb + vc)
+            v, w = vb * denom, vc * denom
+    cx = a[0] + v * ab[0] + w * ac[0]
+    cy = a[1] + v * ab[1] + w * ac[1]
+    cz = a[2] + v * ab[2] + w * ac[2]
+    dx, dy, dz = x - cx, y - cy, z - cz
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist > 0.0:
+        return cx, cy, cz, dx / dist, dy / dist, dz / dist, dist, region
+    return cx, cy, cz, nrm[0], nrm[1], nrm[2], 0.0, region
+
+
+@njit(cache=True)
 def _wall_closest(kind, o, e1, e2, e3, prm, x, y, z):
     """Closest point c on a wall surface to (x, y, z), the unit normal from c to the point,
     and the signed distance (for planes) or distance (others)."""
+    if kind == WALL_TRIANGLE:
+        r = _triangle_closest(o, e1, e2, e3, x, y, z)
+        return r[0], r[1], r[2], r[3], r[4], r[5], r[6]
     rx, ry, rz = x - o[0], y - o[1], z - o[2]
     l3 = rx * e3[0] + ry * e3[1] + rz * e3[2]
     if kind == WALL_PLANE:
@@ -456,6 +509,30 @@ def wall_distances(kind, origin, e1, e2, e3, params, pos, rad):
 
 
 @njit(cache=True)
+def _mesh_duplicate(w, r, x, y, z, wkind, worigin, we1, we2, we3, wparams):
+    """True if the touching triangle w must be skipped so a mesh pushes a sphere once: its
+    closest point is on an edge or vertex and another triangle of the same mesh has a face
+    contact, or an earlier triangle touches at the same point (a shared edge or vertex).
+    Face contacts always count (a sphere in a concave groove touches two faces). physics.md §4.2."""
+    res = _triangle_closest(worigin[w], we1[w], we2[w], we3[w], x, y, z)
+    if res[7] == TRI_FACE:
+        return False
+    mesh = wparams[w, 0]
+    tol = 1e-9 * r
+    for u in range(wkind.shape[0]):
+        if u == w or wkind[u] != WALL_TRIANGLE or wparams[u, 0] != mesh:
+            continue
+        o = _triangle_closest(worigin[u], we1[u], we2[u], we3[u], x, y, z)
+        if o[6] >= r:
+            continue
+        if o[7] == TRI_FACE:
+            return True
+        if u < w and abs(o[0] - res[0]) <= tol and abs(o[1] - res[1]) <= tol and abs(o[2] - res[2]) <= tol:
+            return True
+    return False
+
+
+@njit(cache=True)
 def gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity,
                nbr_start, rev_start, rev_k, pf, pti, ptj,
                wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint, wactive, whist,
@@ -494,7 +571,8 @@ def gather_row(i, pos, vel, omega, rad, mass, mat, force, torque, gravity,
         mw = wmat[w]
         gam = gamma[mat[i], mw]
         edge = _jkr_break(E_star[mat[i], mw], ri, gam) if gam > 0.0 else 0.0
-        if delta <= edge:
+        if delta <= edge or (wkind[w] == WALL_TRIANGLE and
+                             _mesh_duplicate(w, ri, x, y, z, wkind, worigin, we1, we2, we3, wparams)):
             for c in range(whist.shape[2]):
                 whist[i, w, c] = 0.0
             continue

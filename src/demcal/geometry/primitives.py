@@ -6,6 +6,8 @@ Kinds (e3 is the normal or the axis):
 - ``FRUSTUM``: lateral surface of a cone frustum (a cylinder when r0 == r1), radius r0 at
   x3 = 0 and r1 at x3 = h, two-sided (inner and outer side).
 - ``DISC``: annulus r_in <= rho <= r_out at x3 = 0, two-sided.
+- ``TRIANGLE``: one facet of a mesh (origin = vertex a, e1 = b - a, e2 = c - a, e3 = unit
+  normal, params[0] = the mesh's id), two-sided; see ``geometry.mesh``.
 
 Contacts use the closest point on the surface, so rims and edges behave like rounded edges.
 """
@@ -26,6 +28,7 @@ class WallKind(IntEnum):
     PLATE = 1
     FRUSTUM = 2
     DISC = 3
+    TRIANGLE = 4
 
 
 def _unit(name: str, v) -> np.ndarray:

@@ -59,6 +59,7 @@ class Scene:
         self._omega: list[np.ndarray] = []
         self.factories: list[ParticleFactory] = []
         self.clumps: list[dict] = []
+        self._mesh_count = 0
 
     # --- materials -------------------------------------------------------------------
     @staticmethod
@@ -288,6 +289,16 @@ class Scene:
             walls.append(prim.Disc(f.origin + height * f.e3, f.e3, radius_top, material, motion=motion,
                                    name=f"{name}.top"))
         return self._add(walls, name)
+
+    def add_mesh(self, source, material: Material, *, units: str = "m", motion: Motion | None = None,
+                 name="mesh") -> WallGroup:
+        """Walls from a triangle mesh: an STL/OBJ/PLY path, a ``trimesh.Trimesh`` or
+        ``(vertices, faces)``; ``units`` of the file ("m", "mm", ...). Moves as one body."""
+        from demcal.geometry.mesh import load_triangles, mesh_walls
+
+        self._mesh_count += 1
+        return self._add(mesh_walls(load_triangles(source, units=units), material, self._mesh_count, motion=motion,
+                                    name=name), name)
 
     def add_box(self, lower, upper, material: Material, *, open_faces=("+z",), motion: Motion | None = None,
                 name="box") -> WallGroup:
