@@ -787,6 +787,19 @@ def _body_load(b, bpos, bmass, bstart, bmembers, pos, force, torque, mass, gravi
 
 
 @njit(cache=True)
+def _body_half_kick(b, bpos, bvel, bL, bmass, bstart, bmembers, pos, force, torque, mass, gravity, h):
+    """v += h F/M and L += h T for body b."""
+    fx, fy, fz, tx, ty, tz = _body_load(b, bpos, bmass, bstart, bmembers, pos, force, torque, mass, gravity)
+    im = 1.0 / bmass[b]
+    bvel[b, 0] += h * fx * im
+    bvel[b, 1] += h * fy * im
+    bvel[b, 2] += h * fz * im
+    bL[b, 0] += h * tx
+    bL[b, 1] += h * ty
+    bL[b, 2] += h * tz
+
+
+@njit(cache=True)
 def _body_to_rows(b, bpos, bvel, bq, bomega, bstart, bmembers, boffset, pos, vel, omega, set_pos):
     q0, q1, q2, q3 = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
     wx, wy, wz = bomega[b, 0], bomega[b, 1], bomega[b, 2]
@@ -807,14 +820,7 @@ def body_kick_drift(nb, bpos, bvel, bq, bL, bomega, bmass, binertia, bstart, bme
     """First Verlet half of every body, the exact-norm quaternion update, then its rows."""
     h = 0.5 * dt
     for b in prange(nb):
-        fx, fy, fz, tx, ty, tz = _body_load(b, bpos, bmass, bstart, bmembers, pos, force, torque, mass, gravity)
-        im = 1.0 / bmass[b]
-        bvel[b, 0] += h * fx * im
-        bvel[b, 1] += h * fy * im
-        bvel[b, 2] += h * fz * im
-        bL[b, 0] += h * tx
-        bL[b, 1] += h * ty
-        bL[b, 2] += h * tz
+        _body_half_kick(b, bpos, bvel, bL, bmass, bstart, bmembers, pos, force, torque, mass, gravity, h)
         for c in range(3):
             bpos[b, c] += dt * bvel[b, c]
         i1, i2, i3 = binertia[b, 0], binertia[b, 1], binertia[b, 2]
@@ -847,14 +853,7 @@ def body_kick(nb, bpos, bvel, bq, bL, bomega, bmass, binertia, bstart, bmembers,
     """Second Verlet half of every body; rows get the new velocities."""
     h = 0.5 * dt
     for b in prange(nb):
-        fx, fy, fz, tx, ty, tz = _body_load(b, bpos, bmass, bstart, bmembers, pos, force, torque, mass, gravity)
-        im = 1.0 / bmass[b]
-        bvel[b, 0] += h * fx * im
-        bvel[b, 1] += h * fy * im
-        bvel[b, 2] += h * fz * im
-        bL[b, 0] += h * tx
-        bL[b, 1] += h * ty
-        bL[b, 2] += h * tz
+        _body_half_kick(b, bpos, bvel, bL, bmass, bstart, bmembers, pos, force, torque, mass, gravity, h)
         w = _omega_from_momentum(bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3], bL[b, 0], bL[b, 1], bL[b, 2],
                                  binertia[b, 0], binertia[b, 1], binertia[b, 2])
         bomega[b, 0], bomega[b, 1], bomega[b, 2] = w[0], w[1], w[2]
