@@ -190,3 +190,14 @@ def test_threads_option_validated():
     s, _, _ = _scene()
     with pytest.raises(ConfigError, match="threads"):
         dc.Simulation(s, threads=0).run(steps=1)
+
+
+def test_snapshots_at_chosen_times(tmp_path):
+    s, _, _ = _scene(n=2)
+    sim = dc.Simulation(s)
+    sim.run(duration=0.05, output_dir=tmp_path, output_times=[0.01, 0.033])
+    names = sorted(p.name for p in tmp_path.glob("particles_*.vtp"))
+    steps = [int(n.split("_")[1].split(".")[0]) for n in names]
+    assert steps == [0, round(0.01 / sim.time_step), round(0.033 / sim.time_step)]
+    with pytest.raises(ConfigError, match="output_times"):
+        sim.run(duration=0.01, output_dir=tmp_path, output_times=[-1.0])

@@ -455,14 +455,15 @@ class Simulation:
     def run(self, duration: float | None = None, *, steps: int | None = None,
             callback: Callable[[Simulation], bool | None] | None = None,
             callback_interval: float | None = None, record_interval: float | None = None,
-            output_dir=None, output_interval: float | None = None) -> None:
+            output_dir=None, output_interval: float | None = None, output_times=None) -> None:
         """Advance by ``duration`` seconds or ``steps`` steps; a later call continues.
 
         callback(sim) is called every ``callback_interval`` seconds of simulated time (and at
         the end); if it returns True the run stops there. ``record_interval`` (s) sets how
         often energy and coordination number are recorded (see :meth:`history`).
         ``output_dir`` with ``output_interval`` (s) writes snapshots (:meth:`save_snapshot`)
-        during the run and a ParaView series ``particles.pvd`` that opens them as one.
+        during the run and a ParaView series ``particles.pvd`` that opens them as one;
+        ``output_times`` (s, absolute) adds snapshots at chosen times (the step nearest each).
         """
         if (duration is None) == (steps is None):
             raise bad_value("duration", duration, "exactly one of duration (s) or steps")
@@ -476,8 +477,17 @@ class Simulation:
         cb_every = None if callback_interval is None else max(1, int(round(callback_interval / dt)))
         rec_every = max(1, int(round(record_interval / dt))) if record_interval else None
         out_every = None
+        out_steps: list[int] = []
+        if output_times is not None:
+            if output_dir is None:
+                raise bad_value("output_dir", None, "a folder when output_times are given")
+            times = np.atleast_1d(np.asarray(output_times, dtype=float))
+            if not np.all(np.isfinite(times)) or np.any(times < 0):
+                raise bad_value("output_times", output_times, "finite times >= 0 s")
+            out_steps = sorted({int(round(t / dt)) for t in times if int(round(t / dt)) > self.step_count})
         if output_dir is not None:
-            out_every = max(1, int(round(output_interval / dt))) if output_interval else steps or 1
+            if output_interval is not None or not out_steps:
+                out_every = max(1, int(round(output_interval / dt))) if output_interval else steps or 1
             if not self._snapshots:
                 self.save_snapshot(output_dir)
         self._set_threads()
@@ -495,6 +505,10 @@ class Simulation:
             nxt = self._next_factory_step()
             if nxt is not None and nxt > self.step_count:
                 chunk = min(chunk, nxt - self.step_count)
+            while out_steps and out_steps[0] <= self.step_count:
+                out_steps.pop(0)
+            if out_steps:
+                chunk = min(chunk, out_steps[0] - self.step_count)
             if self._n == 0:
                 self.step_count += chunk
                 self.time += chunk * dt
@@ -525,7 +539,7 @@ class Simulation:
                 continue
             if rec_every and self.step_count % rec_every == 0:
                 self._record()
-            if out_every and self.step_count % out_every == 0:
+            if (out_every and self.step_count % out_every == 0) or (out_steps and out_steps[0] == self.step_count):
                 self.save_snapshot(output_dir)
             if cb_every and self.step_count % cb_every == 0 and callback(self):
                 break
