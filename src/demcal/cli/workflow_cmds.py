@@ -39,8 +39,8 @@ def _report(result):
 def calibrate_cmd(
     project: Path = _PROJECT,
     workers: int = typer.Option(None, "--workers", "-j", help="Local worker processes (default: one per core)."),
-    quick: bool = typer.Option(False, "--quick", help="Use the file's [profiles.quick] overrides."),
-    profile: str = typer.Option(None, "--profile", help="Use the file's [profiles.NAME] overrides."),
+    quick: bool = typer.Option(False, "--quick", help="Use the file's 'profiles.quick' table of overrides."),
+    profile: str = typer.Option(None, "--profile", help="Use the file's 'profiles.NAME' table of overrides."),
     dask: str = typer.Option(None, "--dask", help="Dask scheduler address (tcp://host:8786) or 'local'."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Run failed jobs again."),
     report: bool = typer.Option(True, "--report/--no-report", help="Write the HTML report at the end."),
