@@ -11,7 +11,7 @@ A runner takes the job dictionary (JSON: materials, interactions, settings, prof
 parameter values, seed, output folder) and returns a :class:`demcal.experiments.Result`.
 
 >>> sorted(KINDS)
-['lifted_cylinder']
+['funnel', 'lifted_cylinder']
 >>> KINDS["lifted_cylinder"].parameters["particle_particle.static_friction"]
 'dimensionless'
 """
@@ -84,6 +84,22 @@ register_experiment(ExperimentKind(
 ))
 
 
+register_experiment(ExperimentKind(
+    name="funnel",
+    runner="demcal.workflow.experiments:run_funnel",
+    parameters=_material_paths(("particle",), ("particle_particle", "particle_wall")),
+    settings={
+        "mass": "mass", "count": "count", "fill_time": "time", "mean_diameter": "length",
+        "std_diameter": "length", "top_diameter": "length", "outlet_diameter": "length",
+        "cone_height": "length", "outlet_height": "length", "base_diameter": "length",
+        "rest_speed": "speed", "time_max": "time", "check_interval": "time", "clog_window": "time",
+        "n_planes": "count",
+    },
+    responses={"angle_deg": "angle", "angle_silhouette_deg": "angle", "pile_height_m": "length"},
+    profile_fields={"stiffness_factor": "dimensionless"},
+))
+
+
 def apply_parameters(job: dict) -> tuple[dict, dict]:
     """(materials, interactions) of ``job`` with its parameter values put in at their paths.
 
@@ -104,22 +120,32 @@ def apply_parameters(job: dict) -> tuple[dict, dict]:
     return mats, pairs
 
 
-def run_lifted_cylinder(job: dict):
-    """Runner of the ``lifted_cylinder`` kind: :func:`demcal.experiments.lifted_cylinder.run`."""
+def _run_pile(module_name: str, params_cls: str, job: dict):
+    """Run a pile experiment (lifted cylinder, funnel) from a job dictionary."""
     from demcal.experiments import Profile
-    from demcal.experiments import lifted_cylinder as lc
     from demcal.materials.params import Material
 
+    module = importlib.import_module(f"demcal.experiments.{module_name}")
     mats, pairs = apply_parameters(job)
     particle, wall = (Material(**mats[k]) for k in ("particle", "wall"))
     prof = job.get("profile", {})
     profile = Profile(prof.get("name", "project"), stiffness_factor=prof.get("stiffness_factor", 1.0),
                       lift_speed_factor=prof.get("lift_speed_factor", 1.0))
-    params = lc.LiftedCylinder(**job.get("settings", {}))
-    return lc.run(particle, wall, particle_particle=pairs["particle_particle"],
-                  particle_wall=pairs["particle_wall"], params=params, profile=profile,
-                  rolling_model=job.get("rolling_model", "standard"), seed=int(job["seed"]),
-                  threads=job.get("threads", 1), output_dir=job.get("output_dir"))
+    params = getattr(module, params_cls)(**job.get("settings", {}))
+    return module.run(particle, wall, particle_particle=pairs["particle_particle"],
+                      particle_wall=pairs["particle_wall"], params=params, profile=profile,
+                      rolling_model=job.get("rolling_model", "standard"), seed=int(job["seed"]),
+                      threads=job.get("threads", 1), output_dir=job.get("output_dir"))
+
+
+def run_lifted_cylinder(job: dict):
+    """Runner of the ``lifted_cylinder`` kind: :func:`demcal.experiments.lifted_cylinder.run`."""
+    return _run_pile("lifted_cylinder", "LiftedCylinder", job)
+
+
+def run_funnel(job: dict):
+    """Runner of the ``funnel`` kind: :func:`demcal.experiments.funnel.run`."""
+    return _run_pile("funnel", "Funnel", job)
 
 
 def _resolve(runner: str):

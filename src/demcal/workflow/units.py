@@ -25,6 +25,7 @@ DIMENSIONS: dict[str, dict[str, float]] = {
     "density": {"kg/m^3": 1.0, "kg/m3": 1.0, "g/cm^3": 1e3, "g/cm3": 1e3},
     "speed": {"m/s": 1.0, "mm/s": 1e-3, "cm/s": 1e-2},
     "time": {"s": 1.0, "ms": 1e-3},
+    "mass": {"kg": 1.0, "g": 1e-3, "mg": 1e-6},
     "angle": {"deg": 1.0, "rad": 180.0 / math.pi},  # angles stay in degrees, as papers give them
     "dimensionless": {"": 1.0, "1": 1.0},
     "count": {"": 1.0},
