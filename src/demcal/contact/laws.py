@@ -15,7 +15,7 @@ def damping_ratio_from_restitution(restitution):
     """EDEM's beta = ln(e) / sqrt(ln(e)^2 + pi^2), <= 0 for 0 < e <= 1.
 
     >>> round(damping_ratio_from_restitution(0.5), 6)
-    -0.215999
+    -0.215454
     """
     le = math.log(restitution)
     return le / math.sqrt(le * le + math.pi * math.pi)

@@ -8,7 +8,7 @@ import numpy as np
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     """Return a numpy Generator for ``seed``.
 
-    >>> as_generator(1).integers(10) == as_generator(1).integers(10)
+    >>> bool(as_generator(1).integers(10) == as_generator(1).integers(10))
     True
     """
     if isinstance(seed, np.random.Generator):

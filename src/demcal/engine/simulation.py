@@ -5,7 +5,7 @@
 >>> floor = dc.Material("steel", density=7800.0, youngs_modulus=2e11, poisson_ratio=0.3)
 >>> scene = dc.Scene()
 >>> scene.interaction(seed, floor, restitution=0.5, static_friction=0.3)
->>> scene.add_plane(point=(0, 0, 0), normal=(0, 0, 1), material=floor)
+>>> _ = scene.add_plane(point=(0, 0, 0), normal=(0, 0, 1), material=floor)
 >>> scene.add_spheres([[0.0, 0.0, 0.002]], [1e-3], material=seed)
 >>> sim = dc.Simulation(scene)
 >>> sim.run(duration=0.2)

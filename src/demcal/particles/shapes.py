@@ -7,8 +7,8 @@ EDEM requires of multi-sphere templates (physics.md §5.1).
 
 >>> t = ClumpTemplate([[0, 0, 0]], [1e-3])
 >>> p = t.mass_properties(1000.0)
->>> round(p.volume / (4 / 3 * 3.141592653589793 * 1e-9), 3)
-1.0
+>>> abs(p.volume / (4 / 3 * 3.141592653589793 * 1e-9) - 1) < 5e-3   # voxels of R/20
+True
 """
 
 from __future__ import annotations

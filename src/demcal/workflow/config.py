@@ -15,8 +15,8 @@ A ``[profiles.<name>]`` table holds overrides deep-merged into the file before v
 >>> try:
 ...     load(p)
 ... except ConfigError as e:
-...     print(str(e).splitlines()[1][:60])
-  parameters.A.path = 'bogus.field' is not allowed: expected a
+...     print(str(e).splitlines()[1][:51])
+  parameters.A.path = 'bogus.field' is not allowed:
 """
 
 from __future__ import annotations
