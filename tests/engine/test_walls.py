@@ -118,3 +118,18 @@ def test_rotating_plane_axes_stay_orthonormal():
     sim.run(duration=0.5)  # half a turn... pi rad/s for 0.5 s = 90 degrees
     o = sim.wall_origin(g)
     assert o == pytest.approx([0, -0.05, 0.0], abs=1e-6)
+
+
+def test_bad_wall_input_names_the_argument():
+    from demcal.core.errors import ConfigError
+
+    _, wall = _mats()
+    s = dc.Scene()
+    with pytest.raises(ConfigError, match="radius"):
+        s.add_cylinder((0, 0, 0), (0, 0, 1), -0.01, 0.1, wall)
+    with pytest.raises(ConfigError, match="normal"):
+        s.add_plane((0, 0, 0), (0, 0, 0), wall)
+    with pytest.raises(ConfigError, match="open_faces"):
+        s.add_box((0, 0, 0), (1, 1, 1), wall, open_faces=("top",))
+    with pytest.raises(ConfigError, match="Motion.end"):
+        dc.Motion(start=1.0, end=0.5)

@@ -275,6 +275,9 @@ class Scene:
     def add_cylinder(self, base, axis, radius, height, material: Material, *, closed_bottom=False,
                      closed_top=False, motion: Motion | None = None, name="cylinder") -> WallGroup:
         """Finite cylinder shell (inner and outer side), optionally closed by end discs."""
+        r = float(radius) if np.isscalar(radius) else np.nan
+        if not (np.isfinite(r) and r > 0):
+            raise bad_value("radius", radius, "radius > 0 m")
         return self.add_cone(base, axis, radius, radius, height, material, closed_bottom=closed_bottom,
                              closed_top=closed_top, motion=motion, name=name)
 
