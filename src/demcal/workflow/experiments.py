@@ -10,8 +10,8 @@ where only importable names travel.
 A runner takes the job dictionary (JSON: materials, interactions, settings, profile, the
 parameter values, seed, output folder) and returns a :class:`demcal.experiments.Result`.
 
->>> sorted(KINDS)
-['funnel', 'lifted_cylinder']
+>>> {"funnel", "lifted_cylinder"} <= set(KINDS)   # tests may register stand-ins too
+True
 >>> KINDS["lifted_cylinder"].parameters["particle_particle.static_friction"]
 'dimensionless'
 """
