@@ -58,6 +58,16 @@ def soften(material: Material, factor: float) -> Material:
     return material.with_values(youngs_modulus=material.youngs_modulus * factor)
 
 
+def interaction_fields(it: Interaction) -> dict:
+    """The keyword arguments of ``Scene.interaction`` for an Interaction (cohesion included).
+
+    >>> interaction_fields(Interaction(0.3, 0.5, 0.1))["static_friction"]
+    0.5
+    """
+    return {"restitution": it.restitution, "static_friction": it.static_friction,
+            "rolling_friction": it.rolling_friction, "surface_energy": it.surface_energy}
+
+
 def as_interaction(name: str, value) -> Interaction:
     """An :class:`Interaction` from itself or a dict of its fields."""
     if isinstance(value, Interaction):

@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from demcal.core.errors import MeasurementError, bad_value
-from demcal.experiments._common import RestMonitor, Stopwatch, as_interaction, get_profile, soften
+from demcal.experiments._common import RestMonitor, Stopwatch, as_interaction, get_profile, interaction_fields, soften
 from demcal.experiments.pile import measure_pile, measure_silhouette
 from demcal.experiments.result import Result, run_replicates
 
@@ -91,11 +91,6 @@ class Funnel:
                             f"0 <= std < mean_diameter / 3 = {self.mean_diameter / 3:.4g} m")
 
 
-def _fields(it) -> dict:
-    return {"restitution": it.restitution, "static_friction": it.static_friction,
-            "rolling_friction": it.rolling_friction}
-
-
 def _one(particle, wall, *, particle_particle, particle_wall, params, profile, rolling_model,
          seed, threads, output_dir, vtk, time_step_fraction) -> Result:
     import demcal as dc
@@ -109,8 +104,8 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
     # grains leaving the disc fall below it and are removed at the domain's floor
     scene = dc.Scene(gravity=(0.0, 0.0, -9.81),
                      domain=[(-rb - 0.05, -rb - 0.05, -0.02), (rb + 0.05, rb + 0.05, z_top + 0.05)])
-    scene.interaction(m, m, **_fields(pp))
-    scene.interaction(m, wall, **_fields(pw))
+    scene.interaction(m, m, **interaction_fields(pp))
+    scene.interaction(m, wall, **interaction_fields(pw))
     scene.add_disc(center=(0, 0, 0), normal=(0, 0, 1), radius=rb, material=wall, name="base")
     scene.add_cone(base=(0, 0, z_out), axis=(0, 0, 1), radius_bottom=p.outlet_diameter / 2,
                    radius_top=p.top_diameter / 2, height=p.cone_height, material=wall,
@@ -197,7 +192,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
                   "pile_height_m": float(np.max(pos[:, 2] + rad)) if len(pos) else 0.0},
                  {"angle_deg": meas.sd_deg if meas else math.nan}, flags, timings,
                  {"params": asdict(p), "profile": asdict(prof), "rolling_model": rolling_model,
-                  "seed": seed, "particle_particle": _fields(pp), "particle_wall": _fields(pw),
+                  "seed": seed, "particle_particle": interaction_fields(pp), "particle_wall": interaction_fields(pw),
                   "particle": particle.name, "wall": wall.name},
                  details, st)
     if output_dir is not None and meas is not None:

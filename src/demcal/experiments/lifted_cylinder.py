@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from demcal.core.errors import ConfigError, MeasurementError, bad_value
-from demcal.experiments._common import RestMonitor, Stopwatch, as_interaction, get_profile, soften
+from demcal.experiments._common import RestMonitor, Stopwatch, as_interaction, get_profile, interaction_fields, soften
 from demcal.experiments.pile import measure_pile, measure_silhouette
 from demcal.experiments.result import Result, run_replicates
 
@@ -123,8 +123,8 @@ def _build(p: LiftedCylinder, particle, wall, pp, pw, seed, profile):
     h = p.plate_half_size
     scene = dc.Scene(gravity=(0.0, 0.0, -9.81),
                      domain=[(-h, -h, -0.01), (h, h, 4 * p.tube_height + 0.05)])
-    scene.interaction(seedm, seedm, **_fields(pp))
-    scene.interaction(seedm, wall, **_fields(pw))
+    scene.interaction(seedm, seedm, **interaction_fields(pp))
+    scene.interaction(seedm, wall, **interaction_fields(pw))
     scene.add_plane(point=(0, 0, 0), normal=(0, 0, 1), material=wall)
     ri, ro = p.inner_diameter / 2, p.outer_diameter / 2
     # tube: inner shell, outer shell and the annular rim at the bottom, lifted together
@@ -176,11 +176,6 @@ def lattice_fill(radii: np.ndarray, tube_radius: float, rng: np.random.Generator
     # jitter <= 0.008 a per axis keeps every gap open: a - 2 sqrt(2) 0.008 a > 2.03 r_max
     pos[:, :2] += rng.uniform(-0.008 * a, 0.008 * a, size=(n, 2))
     return pos
-
-
-def _fields(it) -> dict:
-    return {"restitution": it.restitution, "static_friction": it.static_friction,
-            "rolling_friction": it.rolling_friction}
 
 
 def _one(particle, wall, *, particle_particle, particle_wall, params, profile, rolling_model,
@@ -287,7 +282,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
                   "pile_height_m": float(np.max(st.positions[:, 2] + st.radii)) if st.count else 0.0},
                  {"angle_deg": meas.sd_deg if meas else math.nan}, flags, timings,
                  {"params": asdict(p), "profile": asdict(prof), "rolling_model": rolling_model,
-                  "seed": seed, "particle_particle": _fields(pp), "particle_wall": _fields(pw),
+                  "seed": seed, "particle_particle": interaction_fields(pp), "particle_wall": interaction_fields(pw),
                   "particle": particle.name, "wall": wall.name},
                  details, st)
     if output_dir is not None and meas is not None:
