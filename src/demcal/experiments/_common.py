@@ -58,6 +58,14 @@ def soften(material: Material, factor: float) -> Material:
     return material.with_values(youngs_modulus=material.youngs_modulus * factor)
 
 
+def run_timings(watch, sim) -> dict:
+    """Phase times of a Stopwatch plus the simulation's work: steps, particle-steps/s, dt."""
+    stats = sim.stats
+    return dict(watch.times, wall_time_s=stats["wall_time_s"], steps=stats["steps"],
+                particle_steps=stats["particle_steps"], particle_steps_per_s=stats["particle_steps_per_s"],
+                time_step_s=sim.time_step, simulated_time_s=sim.time)
+
+
 def interaction_fields(it: Interaction) -> dict:
     """The keyword arguments of ``Scene.interaction`` for an Interaction (cohesion included).
 

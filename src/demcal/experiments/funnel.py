@@ -33,7 +33,15 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from demcal.core.errors import MeasurementError, bad_value
-from demcal.experiments._common import RestMonitor, Stopwatch, as_interaction, get_profile, interaction_fields, soften
+from demcal.experiments._common import (
+    RestMonitor,
+    Stopwatch,
+    as_interaction,
+    get_profile,
+    interaction_fields,
+    run_timings,
+    soften,
+)
 from demcal.experiments.pile import measure_pile, measure_silhouette
 from demcal.experiments.result import Result, run_replicates
 
@@ -181,11 +189,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
     except MeasurementError as exc:
         flags.append(f"pile could not be measured: {exc}")
     watch.lap("measure")
-    stats = sim.stats
-    timings = dict(watch.times, wall_time_s=stats["wall_time_s"], steps=stats["steps"],
-                   particle_steps=stats["particle_steps"],
-                   particle_steps_per_s=stats["particle_steps_per_s"], time_step_s=sim.time_step,
-                   simulated_time_s=sim.time)
+    timings = run_timings(watch, sim)
     res = Result("funnel",
                  {"angle_deg": meas.angle_deg if meas else math.nan,
                   "angle_silhouette_deg": sil_deg,
