@@ -27,7 +27,6 @@ remaining particles are reported, and the pile below is measured as it is (or no
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -43,7 +42,7 @@ from demcal.experiments._common import (
     soften,
 )
 from demcal.experiments.pile import measure_pile, measure_silhouette
-from demcal.experiments.result import Result, run_replicates
+from demcal.experiments.result import Result, pile_result, run_replicates
 
 __all__ = ["Funnel", "run"]
 
@@ -190,37 +189,14 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
         flags.append(f"pile could not be measured: {exc}")
     watch.lap("measure")
     timings = run_timings(watch, sim)
-    res = Result("funnel",
-                 {"angle_deg": meas.angle_deg if meas else math.nan,
-                  "angle_silhouette_deg": sil_deg,
-                  "pile_height_m": float(np.max(pos[:, 2] + rad)) if len(pos) else 0.0},
-                 {"angle_deg": meas.sd_deg if meas else math.nan}, flags, timings,
-                 {"params": asdict(p), "profile": asdict(prof), "rolling_model": rolling_model,
-                  "seed": seed, "particle_particle": interaction_fields(pp), "particle_wall": interaction_fields(pw),
-                  "particle": particle.name, "wall": wall.name},
-                 details, st)
-    if output_dir is not None and meas is not None:
-        from demcal.experiments.plots import plot_pile
-
-        os.makedirs(output_dir, exist_ok=True)
-        res.pictures["side_view"] = plot_pile(
-            os.path.join(output_dir, f"funnel_seed{seed}.png"), _Sub(pos, rad), meas,
-            sil[0] if sil else None,
-            title=f"funnel pile, {prof.name} profile")
-        if vtk:
-            from demcal.engine.output import write_vtk
-
-            res.pictures["vtk"] = str(write_vtk(os.path.join(output_dir, f"funnel_seed{seed}.vtp"),
-                                                positions=st.positions, radii=st.radii,
-                                                velocities=st.velocities, time=st.time))
-    return res
-
-
-class _Sub:
-    """The two arrays :func:`plot_pile` reads."""
-
-    def __init__(self, positions, radii):
-        self.positions, self.radii = positions, radii
+    return pile_result(
+        "funnel", positions=pos, radii=rad, state=st, meas=meas, silhouettes=sil, silhouette_deg=sil_deg,
+        flags=flags, timings=timings,
+        meta={"params": asdict(p), "profile": asdict(prof), "rolling_model": rolling_model, "seed": seed,
+              "particle_particle": interaction_fields(pp), "particle_wall": interaction_fields(pw),
+              "particle": particle.name, "wall": wall.name},
+        details=details, output_dir=output_dir, file_stem=f"funnel_seed{seed}", vtk=vtk,
+        title=f"funnel pile, {prof.name} profile")
 
 
 def run(particle, wall, *, particle_particle, particle_wall, params: Funnel | None = None,

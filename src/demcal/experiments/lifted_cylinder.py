@@ -27,7 +27,6 @@ are removed and counted (flag above 1 %).
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -43,7 +42,7 @@ from demcal.experiments._common import (
     soften,
 )
 from demcal.experiments.pile import measure_pile, measure_silhouette
-from demcal.experiments.result import Result, run_replicates
+from demcal.experiments.result import Result, pile_result, run_replicates
 
 __all__ = ["FILL_PACKING_FRACTION", "LiftedCylinder", "run"]
 
@@ -280,29 +279,14 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
         sil_deg = math.nan
     watch.lap("measure")
     timings = run_timings(watch, sim)
-    res = Result("lifted_cylinder",
-                 {"angle_deg": meas.angle_deg if meas else math.nan,
-                  "angle_silhouette_deg": sil_deg,
-                  "pile_height_m": float(np.max(st.positions[:, 2] + st.radii)) if st.count else 0.0},
-                 {"angle_deg": meas.sd_deg if meas else math.nan}, flags, timings,
-                 {"params": asdict(p), "profile": asdict(prof), "rolling_model": rolling_model,
-                  "seed": seed, "particle_particle": interaction_fields(pp), "particle_wall": interaction_fields(pw),
-                  "particle": particle.name, "wall": wall.name},
-                 details, st)
-    if output_dir is not None and meas is not None:
-        from demcal.experiments.plots import plot_pile
-
-        os.makedirs(output_dir, exist_ok=True)
-        tag = f"seed{seed}"
-        res.pictures["side_view"] = plot_pile(os.path.join(output_dir, f"pile_{tag}.png"), st, meas,
-                                              sil[0], title=f"lifted cylinder, {prof.name} profile")
-        if vtk:
-            from demcal.engine.output import write_vtk
-
-            res.pictures["vtk"] = str(write_vtk(os.path.join(output_dir, f"pile_{tag}.vtp"),
-                                                positions=st.positions, radii=st.radii,
-                                                velocities=st.velocities, time=st.time))
-    return res
+    return pile_result(
+        "lifted_cylinder", positions=st.positions, radii=st.radii, state=st, meas=meas, silhouettes=sil,
+        silhouette_deg=sil_deg, flags=flags, timings=timings,
+        meta={"params": asdict(p), "profile": asdict(prof), "rolling_model": rolling_model, "seed": seed,
+              "particle_particle": interaction_fields(pp), "particle_wall": interaction_fields(pw),
+              "particle": particle.name, "wall": wall.name},
+        details=details, output_dir=output_dir, file_stem=f"pile_seed{seed}", vtk=vtk,
+        title=f"lifted cylinder, {prof.name} profile")
 
 
 def run(particle, wall, *, particle_particle, particle_wall, params: LiftedCylinder | None = None,

@@ -119,3 +119,40 @@ def run_replicates(fn, replicates: int, seed: int, **kwargs) -> Result:
         raise bad_value("replicates", replicates, "an integer >= 1")
     runs = [fn(seed=seed + i, **kwargs) for i in range(int(replicates))]
     return runs[0] if len(runs) == 1 else combine_replicates(runs)
+
+
+class _Arrays:
+    """Positions and radii in the shape :func:`demcal.experiments.plots.plot_pile` reads."""
+
+    def __init__(self, positions, radii):
+        self.positions, self.radii = positions, radii
+
+
+def pile_result(name: str, *, positions, radii, state, meas, silhouettes, silhouette_deg, flags, timings,
+                meta: dict, details: dict, output_dir=None, file_stem: str, vtk: bool = False,
+                title: str) -> Result:
+    """The Result of a pile experiment (lifted cylinder, funnel): angle from the flank
+    profiles +- SD, silhouette angle, pile height; the side view (and a .vtp) in ``output_dir``.
+
+    positions, radii: the particles that make the pile (those measured); state: the final state.
+    """
+    height = float(np.max(positions[:, 2] + radii)) if len(positions) else 0.0
+    res = Result(name,
+                 {"angle_deg": meas.angle_deg if meas else math.nan, "angle_silhouette_deg": silhouette_deg,
+                  "pile_height_m": height},
+                 {"angle_deg": meas.sd_deg if meas else math.nan}, flags, timings, meta, details, state)
+    if output_dir is not None and meas is not None:
+        from demcal.experiments.plots import plot_pile
+
+        os.makedirs(output_dir, exist_ok=True)
+        res.pictures["side_view"] = plot_pile(os.path.join(output_dir, f"{file_stem}.png"),
+                                              _Arrays(positions, radii), meas,
+                                              silhouettes[0] if silhouettes else None, title=title)
+        if vtk:
+            from demcal.engine.output import write_vtk
+
+            res.pictures["vtk"] = str(write_vtk(os.path.join(output_dir, f"{file_stem}.vtp"),
+                                                positions=state.positions, radii=state.radii,
+                                                velocities=state.velocities, time=state.time))
+    return res
+
