@@ -122,7 +122,7 @@ def calibrate_cmd(
     where = (f"{getattr(executor, 'workers', 1)} worker(s)" + (f", dask {dask}" if dask else "")
              if not (gpu or ensemble) else f"one ensemble per stage on the {'GPU' if gpu else 'CPU'}")
     console.print(f"[bold]{proj.project.name}[/] — profile {proj.profile_name or 'default'}, {where}")
-    progress = RichProgress(console, responses=list(proj.targets))
+    progress = RichProgress(console, responses=list(proj.targets), units=_response_units(proj))
     got = []
 
     def on_term(signum, frame):  # SIGTERM (kill, a batch system's time limit): stop as Ctrl-C does
@@ -164,6 +164,19 @@ def calibrate_cmd(
         raise typer.Exit(code=EXIT_CONFIRMATION_FAILED)
     if state == "incomplete":
         raise typer.Exit(code=EXIT_STAGE)
+
+
+def _response_units(proj) -> dict[str, str]:
+    """Unit of every response a run of this project can print: its own kind's, and those of the
+    other registered kinds (a validation stage's meter reports rates in %)."""
+    from demcal.workflow.calibrate import response_unit
+    from demcal.workflow.experiments import KINDS
+
+    out = {}
+    for kind in [*KINDS.values(), proj.kind]:
+        responses = kind.responses if isinstance(kind.responses, dict) else {}
+        out.update({n: response_unit(n, d) for n, d in responses.items()})
+    return out
 
 
 def _units(proj) -> dict[str, str]:

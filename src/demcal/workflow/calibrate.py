@@ -132,7 +132,7 @@ class CalibrationResult:
 
 
 #: SI unit shown for each response dimension of :class:`~demcal.workflow.ExperimentKind`.
-UNITS = {"angle": "deg", "length": "m", "mass": "kg", "time": "s", "speed": "m/s", "pressure": "Pa",
+UNITS = {"angle": "deg", "percent": "%", "length": "m", "mass": "kg", "time": "s", "speed": "m/s", "pressure": "Pa",
          "density": "kg/m^3", "dimensionless": "", "count": ""}
 
 

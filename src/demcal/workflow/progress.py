@@ -19,9 +19,11 @@ __all__ = ["RichProgress"]
 class RichProgress:
     """Progress display on ``console`` (stderr by default)."""
 
-    def __init__(self, console: Console | None = None, *, responses: list[str] | None = None):
+    def __init__(self, console: Console | None = None, *, responses: list[str] | None = None,
+                 units: dict[str, str] | None = None):
         self.console = console or Console(stderr=True)
         self.responses = responses or []
+        self.units = units or {}  # response -> unit shown after its value ("deg", "%")
         self._progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                                   MofNCompleteColumn(), TextColumn("runs"), TimeElapsedColumn(),
                                   TextColumn("left"), TimeRemainingColumn(), console=self.console,
@@ -44,14 +46,19 @@ class RichProgress:
             # the calibration's responses where the run has them; a run of another kind (a
             # validation meter) shows its own instead of "angle=None"
             shown = {k: resp[k] for k in self.responses if k in resp} or resp
-            text = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                             for k, v in shown.items())
+            text = ", ".join(self._value(k, v) for k, v in shown.items())
             flags = (outcome.get("result") or {}).get("flags") or []
             self._progress.console.print(f"  {stage} seed {job['seed']}: {text} ({wall:.1f} s)"
                                          + (f" [yellow]{len(flags)} flag(s)[/]" if flags else ""))
         else:
             self._progress.console.print(f"  {stage} seed {job['seed']}: [red]failed[/] "
                                          f"{outcome.get('error', '')[:200]}")
+
+    def _value(self, name: str, value) -> str:
+        """``name=value unit``; a percentage is written ``87.5 %``, a dimensionless value bare."""
+        num = f"{value:.4g}" if isinstance(value, float) else f"{value}"
+        unit = self.units.get(name, "")
+        return f"{name}={num} {unit}" if unit and value is not None else f"{name}={num}"
 
     def finish(self, task) -> None:
         self._progress.refresh()

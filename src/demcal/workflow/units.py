@@ -30,6 +30,7 @@ DIMENSIONS: dict[str, dict[str, float]] = {
     "stiffness": {"N/m": 1.0, "kN/m": 1e3, "N/mm": 1e3},
     "damping_coefficient": {"N*s/m": 1.0, "Ns/m": 1.0, "kg/s": 1.0},
     "angle": {"deg": 1.0, "rad": 180.0 / math.pi},  # angles stay in degrees, as papers give them
+    "percent": {"%": 1.0, "": 1.0},  # rates stay in percent, as the papers and ISO 7256-1 give them
     "dimensionless": {"": 1.0, "1": 1.0},
     "count": {"": 1.0},
 }
