@@ -67,6 +67,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--brush-gap", default="0.5mm", help="gap under the bristle tips")
     ap.add_argument("--brush", default="bristles", choices=("bristles", "rigid"),
                     help="compliant bristle flaps (default) or the rigid rows")
+    ap.add_argument("--skin", type=float, default=None,
+                    help="neighbour skin / largest seed radius (default: the meter's skin_factor)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--output-dir", default=None)
@@ -90,7 +92,8 @@ def main(argv=None) -> dict:
         p = metering.CellDisc(seed_count=a.seeds, speed_rpm=a.speed, cells_to_count=a.cells,
                               time_max=a.sim_time or None, box_length=parse_quantity(a.box_length, "length"),
                               box_width=parse_quantity(a.box_width, "length"), settle_time=a.settle,
-                              brush_gap=parse_quantity(a.brush_gap, "length"), brush_model=a.brush)
+                              brush_gap=parse_quantity(a.brush_gap, "length"), brush_model=a.brush,
+                              **({} if a.skin is None else {"skin_factor": a.skin}))
         r = metering.run(SEED, PLA, brush=NYLON, particle_particle=PP, particle_wall=PW, params=p, profile=prof,
                          seed=a.seed, threads=a.threads, output_dir=a.output_dir)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0

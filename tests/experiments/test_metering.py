@@ -88,3 +88,26 @@ def test_cells_smaller_than_the_seeds_miss_every_cell_and_say_so():
     # nothing crossed the release plane: flagged, no spacing index invented
     assert any("no spacings" in f for f in r.flags) and math.isnan(r.responses["quality_of_feed_index"])
     assert r.details["seeds_released"] == 0 and not r.ok
+
+
+def test_release_catch_gives_the_free_fall_crossing_time_and_removes_the_seed():
+    """A seed caught 2 mm under its start lands on the plane 20 mm under it when free fall says,
+    to a time step, as the engine's removal at the domain floor (the plane) does without a catch."""
+    from demcal.experiments.metering.counting import ReleaseCatch, step_hooks
+
+    def drop(with_catch):
+        sc = dc.Scene(gravity=(0, 0, -9.81), domain=[(-0.01, -0.01, -0.02), (0.01, 0.01, 0.01)])
+        sc.add_spheres(np.array([[0.0, 0.0, 0.0]]), np.array([1e-3]), material=SEED)
+        sim = dc.Simulation(sc, on_lost="remove")
+        catch = ReleaseCatch(catch_z=-0.002, plane_z=-0.02, every=7) if with_catch else None
+        sim.run(duration=0.1, **step_hooks(sim, catch))
+        assert sim.stats["particles"] == 0 and len(sim.removed) == 1
+        return (catch.times[0] if with_catch else sim.removed[0][0]), sim
+    exact = math.sqrt(2 * 0.02 / 9.81)                      # 63.9 ms from rest
+    t_catch, sim = drop(True)
+    assert sim.removed[0][0] < 0.03                          # taken out early (at ~2 mm), not at the floor
+    assert t_catch == pytest.approx(exact, abs=1.5 * sim.time_step)
+    t_floor, sim = drop(False)
+    assert t_floor == pytest.approx(exact, abs=1.5 * sim.time_step)
+    with pytest.raises(ValueError, match="under the catch"):
+        ReleaseCatch(catch_z=-0.02, plane_z=-0.002)

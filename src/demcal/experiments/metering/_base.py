@@ -14,12 +14,21 @@ from demcal.core.errors import SimulationDivergedError, bad_value
 from demcal.experiments.metering.counting import count_cells, driving_torque
 from demcal.experiments.metering.result import summarise
 
-__all__ = ["BULK_PACKING_FRACTION", "Meter", "check_counts", "check_gaps", "check_positive", "check_seed_size",
-           "count_run", "too_small_flag"]
+__all__ = ["BULK_PACKING_FRACTION", "SKIN_FACTOR", "Meter", "check_counts", "check_gaps", "check_positive",
+           "check_seed_size", "count_run", "too_small_flag"]
 
 #: Packing fraction of the seeds at rest in the box (random packing of spheres): only used
 #: to say before a run whether ``seed_count`` fits the box.
 BULK_PACKING_FRACTION = 0.6
+
+#: Neighbour-list skin of a meter run as a multiple of the largest seed radius (the engine's
+#: default is 0.2). The seeds riding the cells move with the rotor, so the list is rebuilt every
+#: skin / 2 of their travel (every ~26 steps at 0.2 for the 800-seed disc at 30 r/min), and a
+#: rebuild cost ~10 steps' work; a wider skin makes rebuilds rarer for a few more pair checks a
+#: step. Numerical only: the engine rebuilds before any pair or wall can be missed, whatever
+#: the skin. Measured (800-seed disc, 1.6 s, one thread, CPU s): 0.2 -> 24.8, 0.4 -> 21.2,
+#: 0.7 -> 20.3, 1.0 -> 22.6 (benchmarks/README.md, "Seed metering III").
+SKIN_FACTOR = 0.7
 
 
 def check_positive(owner: str, params, names) -> None:
@@ -115,14 +124,15 @@ def too_small_flag(part: str, diameter: float, min_diameter: float) -> list[str]
 
 def count_run(sim, counter, p, watch, *, cell_walls, angle_of, count_angle: float, fill_from: float, inside,
               jam_flag, drop: float, part: str, describe, release_plane: str, moving: str, axis, hooks=None,
-              cell_origins=None):
+              cell_origins=None, release_times=None):
     """Count the cells of a settled run up to ``p.run_time`` and sum it up (the same steps for
     both meters); returns (responses, uncertainty, details, flags).
 
     jam_flag(exc): the flag of a run stopped by a squeezed seed. Otherwise the last counted cell
     empties onto the belt (``drop``: its height over the release plane); ``describe(exc)`` words
     a stop on the way. ``moving``, ``axis``: the parts whose driving torque is reported.
-    ``hooks``: keyword arguments of every ``sim.run`` (a compliant part's callback).
+    ``hooks``: keyword arguments of every ``sim.run`` (a compliant part's callback, a release
+    catch). ``release_times``: the crossing times (id -> s) of the seeds a release catch took.
     """
     hooks = hooks or {}
     t_end = p.run_time
@@ -141,7 +151,7 @@ def count_run(sim, counter, p, watch, *, cell_walls, angle_of, count_angle: floa
     resp, unc, details, more = summarise(
         sim, counter, cells_to_count=p.cells_to_count, t_end=t_end, belt_speed=p.belt_speed,
         belt_spacing=p.belt_spacing, period=p.period, n_seeds=p.seed_count, last_seen=last_seen,
-        release_plane=release_plane)
+        release_plane=release_plane, release_times=release_times)
     flags += more
     details.update(driving_torque(sim, moving, axis, p.settle_time))
     if "driving_torque_Nm" not in details:

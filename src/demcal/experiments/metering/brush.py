@@ -41,6 +41,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from demcal.core.errors import bad_value
 
@@ -89,6 +90,23 @@ class BristleBrush:
         return self.bristles(width, depth) * m_b * self.free_length**2 / 3
 
 
+@njit(cache=True)
+def _hinge_step(loads, axes, theta, omega, dt, inertia, k, c, max_theta):
+    """Advance every flap's hinge angle ``theta`` and rate ``omega`` (in place) by ``dt`` under the
+    seeds' torque (``loads[:, 3:6]`` along ``axes``): I w' = tau - k theta - c w, implicit in the
+    spring and damper, theta clipped to +-max_theta; returns the largest |theta| (rad)."""
+    inv = dt / inertia
+    seen = 0.0
+    for i in range(theta.shape[0]):
+        tau = loads[i, 3] * axes[i, 0] + loads[i, 4] * axes[i, 1] + loads[i, 5] * axes[i, 2]
+        w = (omega[i] + inv * (tau - k * theta[i])) / (1.0 + inv * c + inv * dt * k)
+        th = min(max(theta[i] + dt * w, -max_theta), max_theta)
+        omega[i] = (th - theta[i]) / dt
+        theta[i] = th
+        seen = max(seen, abs(th))
+    return seen
+
+
 class FlapBrush:
     """The flaps of one brush in a scene and their hinge dynamics (a ``Simulation.run`` callback).
 
@@ -131,14 +149,11 @@ class FlapBrush:
         dt, self._t = t - self._t, t
         if self._index is None:
             self._index = sim.part_index(self.groups)
-        tau = np.einsum("ij,ij->i", sim.part_loads(self._index)[:, 3:6], self.axes)
-        inv = dt / self.inertia
-        w = (self.omega + inv * (tau - self.k * self.theta)) / (1 + inv * self.c + inv * dt * self.k)
-        th = np.clip(self.theta + dt * w, -self.max_theta, self.max_theta)
-        w = (th - self.theta) / dt
-        sim.set_spin(self._index, w)
-        self.omega, self.theta = w, th
-        self.max_seen = max(self.max_seen, float(np.abs(th).max()) if len(th) else 0.0)
+        # one compiled call instead of ~15 numpy calls: this runs every time step (~45 -> ~10 us)
+        seen = _hinge_step(sim.part_loads(self._index), self.axes, self.theta, self.omega, dt, self.inertia,
+                           self.k, self.c, self.max_theta)
+        sim.set_spin(self._index, self.omega)
+        self.max_seen = max(self.max_seen, seen)
 
     def summary(self) -> dict:
         b = self.bristles

@@ -7,17 +7,23 @@ perched in the chamfer counts; one rolling on the disc beside the cell does not)
 is counted at most once: a seed already counted that comes round again (it did not fall) is
 not counted again, and is reported as recirculated.
 
-Release: the run removes seeds that cross the release plane (the domain floor, under the
-drop port); their removal times are the crossing times, to one time step.
+Release: a :class:`ReleaseCatch` takes a seed out of the simulation as soon as it has fallen
+clear of every part (nothing lies between there and the release plane, so the rest of its fall
+is free fall) and gives its crossing time of the release plane from its height and speed then;
+a seed that reaches the domain floor (the release plane) first is removed by the engine, its
+removal time the crossing time to one time step. Why: a seed falling at up to 0.6 m/s made the
+neighbour list be rebuilt every 4-6 steps while it fell (41 % of all rebuilds of an 800-seed
+disc run); caught 1 diameter under the base it costs a rebuild every ~26 steps like the rest.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["CellCounter", "CellPass", "count_cells", "driving_torque"]
+__all__ = ["CellCounter", "CellPass", "ReleaseCatch", "count_cells", "driving_torque", "step_hooks"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +65,60 @@ class CellCounter:
         return np.array([p.seeds for p in self.passes], dtype=np.int64)
 
 
+class ReleaseCatch:
+    """A ``Simulation.run`` callback: removes the seeds whose centre is under ``catch_z`` (m)
+    and records when each crosses the release plane at ``plane_z`` (m) in free fall, in
+    :attr:`times` (id -> s). ``every``: check every that many calls (a seed falls less than
+    a millimetre between checks; the crossing time is exact whatever height it is caught at).
+
+    >>> c = ReleaseCatch(catch_z=-0.002, plane_z=-0.020)
+    >>> round(c.crossing_time(1.0, z=-0.002, vz=0.0, g=9.81), 4)     # 18 mm from rest
+    1.0606
+    """
+
+    def __init__(self, catch_z: float, plane_z: float, every: int = 10):
+        if not plane_z < catch_z:
+            raise ValueError(f"release plane z = {plane_z} m must lie under the catch height {catch_z} m")
+        self.catch_z, self.plane_z, self.every = float(catch_z), float(plane_z), max(1, int(every))
+        self.times: dict[int, float] = {}
+        self._calls = 0
+
+    def crossing_time(self, t: float, z: float, vz: float, g: float) -> float:
+        """Time (s) a seed at height ``z`` (m) moving up at ``vz`` (m/s) at time ``t`` reaches the
+        plane under gravity ``g`` (m/s^2, downwards)."""
+        d, u = z - self.plane_z, -vz  # distance still to fall, speed downwards
+        if d <= 0:
+            return t
+        return t + (math.sqrt(u * u + 2 * g * d) - u) / g
+
+    def __call__(self, sim) -> None:
+        self._calls += 1
+        if self._calls % self.every:
+            return
+        st = sim.state()
+        below = st.positions[:, 2] < self.catch_z
+        if not below.any():
+            return
+        g = -float(sim.gravity[2])
+        for i in np.flatnonzero(below):
+            self.times[int(st.ids[i])] = self.crossing_time(sim.time, st.positions[i, 2], st.velocities[i, 2], g)
+        sim.remove_particles(st.ids[below], reason="released: fell clear of the device to the release plane")
+
+
+def step_hooks(sim, *callbacks) -> dict:
+    """``sim.run`` keyword arguments calling every callback (None skipped) every time step."""
+    cbs = [c for c in callbacks if c is not None]
+    if not cbs:
+        return {}
+    if len(cbs) == 1:
+        return {"callback": cbs[0], "callback_interval": sim.time_step}
+
+    def every_step(s):
+        for c in cbs:
+            c(s)
+    return {"callback": every_step, "callback_interval": sim.time_step}
+
+
 def count_cells(sim, counter: CellCounter, *, cell_walls, angle_of, count_angle: float, fill_from: float, inside,
                 start: float, period: float, omega: float, t_end: float, cells_to_count: int, n_seeds: int,
                 hooks=None, cell_origins=None):
@@ -76,8 +136,6 @@ def count_cells(sim, counter: CellCounter, *, cell_walls, angle_of, count_angle:
     axis points now, (cells, 3) m, for a device whose cells are not wall groups (a user's CAD
     rotor); None: each group's ``sim.wall_origin``.
     """
-    import math
-
     from demcal.core.errors import SimulationDivergedError
 
     if cell_origins is None:

@@ -30,7 +30,10 @@ replaces it with their own:
   centre below the tips and its top above them is squeezed until the engine's overlap guard
   stops the run — flagged, the cells counted before kept; kept for comparison).
 * release plane ``release_depth`` under the base (the end of the seed tube): a seed crossing it
-  leaves the simulation; that time is its landing time on a virtual belt.
+  leaves the simulation; that time is its landing time on a virtual belt. A seed one diameter
+  under the base has nothing left to touch: it is taken out there and its crossing time is that
+  of its free fall to the plane (:class:`.counting.ReleaseCatch`; a falling seed otherwise made
+  the neighbour list be rebuilt every few steps).
 
 Counting (:mod:`.counting`): each cell is counted when it reaches the counting point just
 before the port; the papers' rates come from those counts, the standard's indices from the
@@ -54,6 +57,7 @@ from demcal.core.errors import ConfigError, bad_value
 from demcal.experiments._common import Stopwatch, as_interaction, get_profile, interaction_fields, run_timings, soften
 from demcal.experiments.metering._base import (
     BULK_PACKING_FRACTION,
+    SKIN_FACTOR,
     Meter,
     check_counts,
     check_gaps,
@@ -62,7 +66,7 @@ from demcal.experiments.metering._base import (
     count_run,
     too_small_flag,
 )
-from demcal.experiments.metering.counting import CellCounter
+from demcal.experiments.metering.counting import CellCounter, ReleaseCatch, step_hooks
 from demcal.experiments.metering.geometry import annular_sector, band_with_holes, cell_walls
 from demcal.experiments.result import Result, run_replicates
 
@@ -77,6 +81,8 @@ class CellDisc(Meter):
     None: the cell's top diameter + 1 mm. ``time_max`` None: long enough for
     ``cells_to_count`` cells plus one revolution. ``belt_spacing``: theoretical spacing on the
     virtual belt (the belt speed follows the disc speed so that one cell period is that far).
+    ``skin_factor``: the run's neighbour-list skin over the largest seed radius (numerical only,
+    see :data:`._base.SKIN_FACTOR`).
     """
 
     disc_diameter: float = 0.080
@@ -112,12 +118,13 @@ class CellDisc(Meter):
     bristle_packing: float = 0.5
     bristle_damping: float = 0.2
     brush_segment: float = 0.5e-3
+    skin_factor: float = SKIN_FACTOR
 
     def __post_init__(self):
         check_positive("CellDisc", self, (
             "disc_diameter", "cell_diameter", "cell_depth", "pitch_radius", "box_length", "box_width", "box_height",
             "wall_clearance", "brush_row_spacing", "brush_gap", "release_depth", "speed_rpm", "mean_diameter",
-            "settle_time", "belt_spacing", "bristle_diameter", "bristle_length", "brush_segment"))
+            "settle_time", "belt_spacing", "bristle_diameter", "bristle_length", "brush_segment", "skin_factor"))
         if self.brush_model not in ("bristles", "rigid"):
             raise bad_value("CellDisc.brush_model", self.brush_model, "'bristles' (compliant) or 'rigid'")
         self.bristles(None)  # checks packing and damping
@@ -353,9 +360,11 @@ def _one(particle, wall, brush, *, particle_particle, particle_wall, particle_br
     pb = as_interaction("particle_brush", particle_brush)
     scene, parts = build_scene(p, particle, wall, brush, pp, pw, pb, seed, prof)
     sim = dc.Simulation(scene, rolling_model=rolling_model, on_lost="remove", threads=threads,
-                        time_step_fraction=time_step_fraction)
+                        time_step_fraction=time_step_fraction, skin=p.skin_factor * float(parts["radii"].max()))
     watch, flags = Stopwatch(), too_small_flag("cell", p.cell_diameter, p.min_diameter)
-    hooks = {} if parts["brush"] is None else {"callback": parts["brush"], "callback_interval": sim.time_step}
+    # nothing lies under the base (z = 0): a seed one diameter under it falls freely to the plane
+    catch = ReleaseCatch(catch_z=-p.max_diameter, plane_z=-p.release_depth)
+    hooks = step_hooks(sim, parts["brush"], catch)
     sim.run(duration=p.settle_time, **hooks)
     watch.lap("settle")
     counter = CellCounter(p.top_radius, p.cell_depth)
@@ -378,7 +387,7 @@ def _one(particle, wall, brush, *, particle_particle, particle_wall, particle_br
         count_angle=p.count_angle, fill_from=p.box_entrance, inside=lambda o, x, r: None, jam_flag=jam_flag,
         drop=p.release_depth + p.cell_depth, part="cell", describe=exc_line,
         release_plane=f"{p.release_depth * 1e3:.3g} mm under the base", moving="disc.", axis=(0, 0, 1),
-        hooks=hooks)
+        hooks=hooks, release_times=catch.times)
     flags += more
     if parts["brush"] is not None:
         details["brush"] = parts["brush"].summary()

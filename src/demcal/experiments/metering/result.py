@@ -13,11 +13,14 @@ SPACING = ("quality_of_feed_index", "multiple_index", "miss_index", "precision_c
 
 
 def summarise(sim, counter, *, cells_to_count: int, t_end: float, belt_speed: float, belt_spacing: float,
-              period: float, n_seeds: int, last_seen, release_plane: str) -> tuple[dict, dict, dict, list]:
+              period: float, n_seeds: int, last_seen, release_plane: str,
+              release_times: dict | None = None) -> tuple[dict, dict, dict, list]:
     """(responses, uncertainty, details, flags) of a counted run (rates in %).
 
     Released seeds are the counted ones that crossed the release plane (their removal
-    times); a seed removed before the last count that no cell carried left the device
+    times, or the crossing times in ``release_times`` (id -> s) of the seeds a
+    :class:`~.counting.ReleaseCatch` took out before the plane); a seed removed before the last
+    count that no cell carried left the device
     elsewhere (lost). Uncertainty: the binomial standard error of each rate.
     """
     from demcal.measurements.spacing import cell_count_rates, spacing_indices, spacings_from_times
@@ -33,7 +36,8 @@ def summarise(sim, counter, *, cells_to_count: int, t_end: float, belt_speed: fl
     if counter.recirculated:
         flags.append(f"{len(counter.recirculated)} counted seed(s) stayed in their cell and came round "
                      "again (not counted twice)")
-    released = {pid: t for t, pid, _ in sim.removed if pid in counter.counted}
+    crossing = release_times or {}
+    released = {pid: crossing.get(pid, t) for t, pid, _ in sim.removed if pid in counter.counted}
     # seeds of cells after the last counted one may fall during the tail: not lost, not counted
     t_last = counter.passes[-1].time if counter.passes else math.inf
     lost = [pid for t, pid, _ in sim.removed if pid not in counter.counted and t <= t_last]

@@ -18,7 +18,10 @@ seed protection board (HDPE) — but gives no drawing: every dimension is an ASS
   wall down to the release point ``release_angle`` (deg from the top, in the turn's direction).
   Its upper edge is the scraper: a seed not in a hole is held back by it (a rigid HDPE shell;
   a squeezed seed stops the run with a flag).
-* release plane ``release_depth`` under the wheel: crossing it is a seed's landing time.
+* release plane ``release_depth`` under the wheel: crossing it is a seed's landing time (a seed
+  one diameter under the wheel is taken out and its free fall to the plane computed,
+  :class:`.counting.ReleaseCatch`). ``skin_factor``: the neighbour-list skin over the largest
+  seed radius (numerical only, :data:`._base.SKIN_FACTOR`).
 
 Counting as the cell disc (:mod:`.counting`): each hole is counted just before the board
 ends. Materials: ``hopper``, ``wheel``, ``board``, each with its seed pair. The wheel's driving
@@ -35,6 +38,7 @@ import numpy as np
 from demcal.core.errors import bad_value
 from demcal.experiments._common import Stopwatch, as_interaction, get_profile, interaction_fields, run_timings, soften
 from demcal.experiments.metering._base import (
+    SKIN_FACTOR,
     Meter,
     check_counts,
     check_gaps,
@@ -43,7 +47,7 @@ from demcal.experiments.metering._base import (
     count_run,
     too_small_flag,
 )
-from demcal.experiments.metering.counting import CellCounter
+from demcal.experiments.metering.counting import CellCounter, ReleaseCatch
 from demcal.experiments.metering.geometry import strip_with_holes
 from demcal.experiments.result import Result, run_replicates
 
@@ -75,12 +79,13 @@ class SeedWheel(Meter):
     belt_spacing: float = 0.10
     hole_directions: int = 16
     board_segments: int = 16
+    skin_factor: float = SKIN_FACTOR
 
     def __post_init__(self):
         check_positive("SeedWheel", self, (
             "wheel_diameter", "wheel_width", "hole_diameter", "hole_depth", "hopper_length", "hopper_height",
             "wall_clearance", "board_gap", "release_depth", "speed_rpm", "mean_diameter", "settle_time",
-            "belt_spacing"))
+            "belt_spacing", "skin_factor"))
         check_counts("SeedWheel", self, ("holes", "seed_count", "cells_to_count", "hole_directions", "board_segments"))
         check_seed_size("SeedWheel", self)
         R = self.wheel_diameter / 2
@@ -236,8 +241,11 @@ def _one(particle, hopper, wheel, board, *, particle_particle, particle_hopper, 
     pb = as_interaction("particle_board", particle_board)
     scene, parts = build_scene(p, particle, hopper, wheel, board, pp, ph, pw, pb, seed, prof)
     sim = dc.Simulation(scene, rolling_model=rolling_model, on_lost="remove", threads=threads,
-                        time_step_fraction=time_step_fraction)
+                        time_step_fraction=time_step_fraction, skin=p.skin_factor * 0.5 * p.max_diameter)
     watch, flags = Stopwatch(), too_small_flag("hole", p.hole_diameter, p.min_diameter)
+    # nothing lies under the wheel's bottom (z = -R): a seed one diameter under it falls freely
+    catch = ReleaseCatch(catch_z=-p.radius - p.max_diameter, plane_z=-p.radius - p.release_depth, every=1)
+    hooks = {"callback": catch, "callback_interval": 10 * sim.time_step}
     sim.run(duration=p.settle_time)
     watch.lap("settle")
     R, a = p.radius, p.hole_diameter / 2
@@ -259,7 +267,8 @@ def _one(particle, hopper, wheel, board, *, particle_particle, particle_hopper, 
         angle_of=lambda o: math.atan2(o[0], o[2]),
         count_angle=psi_c, fill_from=-p.board_start, inside=inside, jam_flag=jam_flag, drop=p.release_depth + R,
         part="hole", describe=lambda exc: str(exc)[:160],
-        release_plane=f"{p.release_depth * 1e3:.3g} mm under the wheel", moving="wheel.", axis=(0, 1, 0))
+        release_plane=f"{p.release_depth * 1e3:.3g} mm under the wheel", moving="wheel.", axis=(0, 1, 0),
+        hooks=hooks, release_times=catch.times)
     flags += more
     st = sim.state()
     res = Result("seed_wheel", resp, unc, flags, run_timings(watch, sim),
