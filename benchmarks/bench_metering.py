@@ -72,6 +72,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--output-dir", default=None)
+    ap.add_argument("--target-min", type=float, default=None,
+                    help="print the wall time against this target (min) with a verdict (the issue's 5 min)")
     a = ap.parse_args(argv)
     load0 = os.getloadavg()
     t0, c0 = time.perf_counter(), time.process_time()
@@ -112,6 +114,12 @@ def main(argv=None) -> dict:
                                                for k, v in published["bench"].items()},
            "pictures": r.pictures}
     print(json.dumps(out, default=float), flush=True)
+    if a.target_min is not None:
+        ok = wall <= 60 * a.target_min
+        print(f"wall time {wall:.0f} s = {wall / 60:.2f} min for {r.timings['simulated_time_s']:.2f} s simulated, "
+              f"{a.seeds} seeds, {a.threads} thread(s), {r.timings['particle_steps'] / wall:,.0f} particle-steps/s; "
+              f"target <= {a.target_min:g} min: {'WITHIN' if ok else 'OUTSIDE'} (load average before "
+              f"{load0[0]:.1f}, after {os.getloadavg()[0]:.1f})", flush=True)
     return out
 
 

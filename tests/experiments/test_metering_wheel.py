@@ -82,3 +82,12 @@ def test_tiny_wheel_meters_single_seeds():
     assert len(counts) == 4, r.flags
     assert sum(c == 1 for c in counts) >= 2, counts
     assert r.details["seeds_released"] <= sum(counts)
+
+
+def test_default_fill_zone_is_steeper_at_its_ends_than_the_seeds_repose_angle():
+    # with a 16 mm hopper (+-18.7 deg) the bed sat still on a rim flatter than rapeseed's 20.4 deg
+    # angle of repose and holes passing under it stayed empty (45.8-70.8 % qualified at 20 r/min)
+    p = wheel.SeedWheel()
+    assert p.fill_half_angle == pytest.approx(36.87, abs=0.01)
+    assert p.fill_half_angle > 1.5 * 20.41
+    assert wheel.SeedWheel(hopper_length=0.016).fill_half_angle == pytest.approx(18.66, abs=0.01)

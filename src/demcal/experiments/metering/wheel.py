@@ -13,7 +13,15 @@ seed protection board (HDPE) — but gives no drawing: every dimension is an ASS
   fan each) are one binned mesh part; the wheel's sides are discs.
 * hopper over the top of the wheel: side plates just outside the wheel's faces, a back wall
   whose lower edge follows the rim at ``wall_clearance``, and a front wall whose lower edge
-  meets the protection board; ``hopper_length`` along x, ``hopper_height``.
+  meets the protection board; ``hopper_length`` along x, ``hopper_height``. The opening is the
+  fill zone: it spans +-asin(hopper_length / wheel_diameter) of the rim (``fill_half_angle``;
+  30 mm over the 50 mm wheel: +-36.9 deg). ASSUMED so that the rim under the bed's ends is
+  steeper than the seeds' angle of repose (rapeseed 20.4 deg, seed 002): there the seeds flow
+  down onto the rising holes, as in a working seed wheel. The former 16 mm (+-18.7 deg, a rim
+  flatter than the repose angle everywhere under the bed) held the bed still as a block sliding
+  on the rim; a hole passing under it was filled only at the back wall's corner or not at all
+  (measured: 45.8-70.8 % qualified at 20 r/min, empty holes in runs; with 30 mm every hole
+  filled after the first second of the same run, benchmarks/README.md "Seed metering III").
 * protection board: a cylindrical shell ``board_gap`` outside the rim from the hopper's front
   wall down to the release point ``release_angle`` (deg from the top, in the turn's direction).
   Its upper edge is the scraper: a seed not in a hole is held back by it (a rigid HDPE shell;
@@ -56,21 +64,25 @@ __all__ = ["SeedWheel", "run"]
 
 @dataclass(frozen=True)
 class SeedWheel(Meter):
-    """Dimensions (m), angles (deg), speed (r/min) and run length of the seed-wheel meter."""
+    """Dimensions (m), angles (deg), speed (r/min) and run length of the seed-wheel meter.
+
+    ``seed_count`` 450 (assumed; the paper gives none): ~10 mm of seeds in the hopper, so ~3
+    layers still cover the wheel after 100 counted holes.
+    """
 
     wheel_diameter: float = 0.050
     wheel_width: float = 0.010
     holes: int = 20
     hole_diameter: float = 2.6e-3
     hole_depth: float = 2.2e-3
-    hopper_length: float = 0.016
+    hopper_length: float = 0.030
     hopper_height: float = 0.020
     wall_clearance: float = 0.3e-3
     board_gap: float = 0.5e-3
     release_angle: float = 150.0
     release_depth: float = 0.020
     speed_rpm: float = 20.0
-    seed_count: int = 300
+    seed_count: int = 450
     mean_diameter: float = 1.96e-3
     std_diameter: float = 0.12e-3
     cells_to_count: int = 100
@@ -111,6 +123,11 @@ class SeedWheel(Meter):
     @property
     def radius(self) -> float:
         return self.wheel_diameter / 2
+
+    @property
+    def fill_half_angle(self) -> float:
+        """Half the rim arc under the hopper's opening (deg): the fill zone."""
+        return math.degrees(math.asin(0.5 * self.hopper_length / self.radius))
 
     @property
     def board_start(self) -> float:
