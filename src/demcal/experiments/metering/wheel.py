@@ -15,13 +15,15 @@ seed protection board (HDPE) — but gives no drawing: every dimension is an ASS
   whose lower edge follows the rim at ``wall_clearance``, and a front wall whose lower edge
   meets the protection board; ``hopper_length`` along x, ``hopper_height``. The opening is the
   fill zone: it spans +-asin(hopper_length / wheel_diameter) of the rim (``fill_half_angle``;
-  30 mm over the 50 mm wheel: +-36.9 deg). ASSUMED so that the rim under the bed's ends is
+  24 mm over the 50 mm wheel: +-28.7 deg). ASSUMED so that the rim under the bed's ends is
   steeper than the seeds' angle of repose (rapeseed 20.4 deg, seed 002): there the seeds flow
   down onto the rising holes, as in a working seed wheel. The former 16 mm (+-18.7 deg, a rim
   flatter than the repose angle everywhere under the bed) held the bed still as a block sliding
   on the rim; a hole passing under it was filled only at the back wall's corner or not at all
-  (measured: 45.8-70.8 % qualified at 20 r/min, empty holes in runs; with 30 mm every hole
-  filled after the first second of the same run, benchmarks/README.md "Seed metering III").
+  (measured: 45.8-70.8 % qualified at 20 r/min, empty holes in runs). 30 mm (+-36.9 deg) filled
+  every hole too but its front wall met the rim at a 53 deg wedge where a seed riding a hole was
+  squeezed against the seeds held by the wall (the run stopped at 3.2 s); 24 mm filled 17 of 17
+  holes in 4.5 s without a stop (benchmarks/README.md, "Seed metering III").
 * protection board: a cylindrical shell ``board_gap`` outside the rim from the hopper's front
   wall down to the release point ``release_angle`` (deg from the top, in the turn's direction).
   Its upper edge is the scraper: a seed not in a hole is held back by it (a rigid HDPE shell;
@@ -75,7 +77,7 @@ class SeedWheel(Meter):
     holes: int = 20
     hole_diameter: float = 2.6e-3
     hole_depth: float = 2.2e-3
-    hopper_length: float = 0.030
+    hopper_length: float = 0.024
     hopper_height: float = 0.020
     wall_clearance: float = 0.3e-3
     board_gap: float = 0.5e-3
