@@ -111,3 +111,14 @@ def test_release_catch_gives_the_free_fall_crossing_time_and_removes_the_seed():
     assert t_floor == pytest.approx(exact, abs=1.5 * sim.time_step)
     with pytest.raises(ValueError, match="under the catch"):
         ReleaseCatch(catch_z=-0.02, plane_z=-0.002)
+
+
+def test_neighbour_skin_follows_the_profile_and_bad_skin_names_the_field():
+    from demcal.experiments.metering._base import SKIN_FACTOR, neighbour_skin
+
+    p = metering.CellDisc()
+    assert neighbour_skin("CellDisc", p, 0.01, 1e-3) == pytest.approx(SKIN_FACTOR * 1e-3)   # softened: wide
+    assert neighbour_skin("CellDisc", p, 1.0, 1e-3) == pytest.approx(0.2e-3)                # full: the engine's
+    assert neighbour_skin("CellDisc", metering.CellDisc(skin_factor=0.4), 1.0, 1e-3) == pytest.approx(0.4e-3)
+    with pytest.raises(ConfigError, match="skin_factor"):
+        metering.CellDisc(skin_factor=0)

@@ -15,20 +15,33 @@ from demcal.experiments.metering.counting import count_cells, driving_torque
 from demcal.experiments.metering.result import summarise
 
 __all__ = ["BULK_PACKING_FRACTION", "SKIN_FACTOR", "Meter", "check_counts", "check_gaps", "check_positive",
-           "check_seed_size", "count_run", "too_small_flag"]
+           "check_seed_size", "count_run", "neighbour_skin", "too_small_flag"]
 
 #: Packing fraction of the seeds at rest in the box (random packing of spheres): only used
 #: to say before a run whether ``seed_count`` fits the box.
 BULK_PACKING_FRACTION = 0.6
 
-#: Neighbour-list skin of a meter run as a multiple of the largest seed radius (the engine's
-#: default is 0.2). The seeds riding the cells move with the rotor, so the list is rebuilt every
-#: skin / 2 of their travel (every ~26 steps at 0.2 for the 800-seed disc at 30 r/min), and a
-#: rebuild cost ~10 steps' work; a wider skin makes rebuilds rarer for a few more pair checks a
-#: step. Numerical only: the engine rebuilds before any pair or wall can be missed, whatever
-#: the skin. Measured (800-seed disc, 1.6 s, one thread, CPU s): 0.2 -> 24.8, 0.4 -> 21.2,
-#: 0.7 -> 20.3, 1.0 -> 22.6 (benchmarks/README.md, "Seed metering III").
+#: Neighbour-list skin of a meter run under a softened profile (stiffness_factor < 1), as a
+#: multiple of the largest seed radius (the engine's default, used at full stiffness, is 0.2).
+#: The seeds riding the cells move with the rotor, so the list is rebuilt every skin / 2 of their
+#: travel (every ~26 steps at 0.2 for the 800-seed disc at 30 r/min, quick profile), and a rebuild
+#: costs ~11 steps' work; a wider skin makes rebuilds rarer for more pair checks a step. Numerical
+#: only: the engine rebuilds before any pair or wall can be missed, whatever the skin. Measured
+#: (800-seed disc, one thread, CPU s): quick profile, 1.6 s: 0.2 -> 24.8, 0.4 -> 21.2, 0.7 -> 20.3,
+#: 1.0 -> 22.6; full stiffness (steps 10x shorter, rebuilds already rare), 0.32 s: 0.2 -> 24.3,
+#: 0.7 -> 27.6 (benchmarks/README.md, "Seed metering III").
 SKIN_FACTOR = 0.7
+
+
+def neighbour_skin(owner: str, p, stiffness_factor: float, r_max: float) -> float:
+    """The run's neighbour-list skin (m): ``p.skin_factor`` x ``r_max`` (m); None: SKIN_FACTOR
+    under a softened profile, the engine's 0.2 at full stiffness."""
+    f = p.skin_factor
+    if f is None:
+        f = SKIN_FACTOR if stiffness_factor < 1 else 0.2
+    if not (isinstance(f, int | float) and math.isfinite(f) and f > 0):
+        raise bad_value(f"{owner}.skin_factor", f, "skin_factor > 0 (x the largest seed radius) or None")
+    return float(f) * r_max
 
 
 def check_positive(owner: str, params, names) -> None:

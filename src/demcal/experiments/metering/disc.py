@@ -57,13 +57,13 @@ from demcal.core.errors import ConfigError, bad_value
 from demcal.experiments._common import Stopwatch, as_interaction, get_profile, interaction_fields, run_timings, soften
 from demcal.experiments.metering._base import (
     BULK_PACKING_FRACTION,
-    SKIN_FACTOR,
     Meter,
     check_counts,
     check_gaps,
     check_positive,
     check_seed_size,
     count_run,
+    neighbour_skin,
     too_small_flag,
 )
 from demcal.experiments.metering.counting import CellCounter, ReleaseCatch, step_hooks
@@ -81,8 +81,8 @@ class CellDisc(Meter):
     None: the cell's top diameter + 1 mm. ``time_max`` None: long enough for
     ``cells_to_count`` cells plus one revolution. ``belt_spacing``: theoretical spacing on the
     virtual belt (the belt speed follows the disc speed so that one cell period is that far).
-    ``skin_factor``: the run's neighbour-list skin over the largest seed radius (numerical only,
-    see :data:`._base.SKIN_FACTOR`).
+    ``skin_factor``: the run's neighbour-list skin over the largest seed radius (numerical only;
+    None: :data:`._base.SKIN_FACTOR` under a softened profile, 0.2 at full stiffness).
     """
 
     disc_diameter: float = 0.080
@@ -118,16 +118,17 @@ class CellDisc(Meter):
     bristle_packing: float = 0.5
     bristle_damping: float = 0.2
     brush_segment: float = 0.5e-3
-    skin_factor: float = SKIN_FACTOR
+    skin_factor: float | None = None
 
     def __post_init__(self):
         check_positive("CellDisc", self, (
             "disc_diameter", "cell_diameter", "cell_depth", "pitch_radius", "box_length", "box_width", "box_height",
             "wall_clearance", "brush_row_spacing", "brush_gap", "release_depth", "speed_rpm", "mean_diameter",
-            "settle_time", "belt_spacing", "bristle_diameter", "bristle_length", "brush_segment", "skin_factor"))
+            "settle_time", "belt_spacing", "bristle_diameter", "bristle_length", "brush_segment"))
         if self.brush_model not in ("bristles", "rigid"):
             raise bad_value("CellDisc.brush_model", self.brush_model, "'bristles' (compliant) or 'rigid'")
         self.bristles(None)  # checks packing and damping
+        neighbour_skin("CellDisc", self, 1.0, 1.0)  # checks skin_factor
         check_counts("CellDisc", self,
                      ("cells", "seed_count", "cells_to_count", "brush_rows", "hole_directions", "base_segments",
                       "cell_segments"))
@@ -360,7 +361,8 @@ def _one(particle, wall, brush, *, particle_particle, particle_wall, particle_br
     pb = as_interaction("particle_brush", particle_brush)
     scene, parts = build_scene(p, particle, wall, brush, pp, pw, pb, seed, prof)
     sim = dc.Simulation(scene, rolling_model=rolling_model, on_lost="remove", threads=threads,
-                        time_step_fraction=time_step_fraction, skin=p.skin_factor * float(parts["radii"].max()))
+                        time_step_fraction=time_step_fraction,
+                        skin=neighbour_skin("CellDisc", p, prof.stiffness_factor, float(parts["radii"].max())))
     watch, flags = Stopwatch(), too_small_flag("cell", p.cell_diameter, p.min_diameter)
     # nothing lies under the base (z = 0): a seed one diameter under it falls freely to the plane
     catch = ReleaseCatch(catch_z=-p.max_diameter, plane_z=-p.release_depth)

@@ -31,7 +31,8 @@ seed protection board (HDPE) — but gives no drawing: every dimension is an ASS
 * release plane ``release_depth`` under the wheel: crossing it is a seed's landing time (a seed
   one diameter under the wheel is taken out and its free fall to the plane computed,
   :class:`.counting.ReleaseCatch`). ``skin_factor``: the neighbour-list skin over the largest
-  seed radius (numerical only, :data:`._base.SKIN_FACTOR`).
+  seed radius (numerical only; None: :data:`._base.SKIN_FACTOR` under a softened profile, 0.2 at
+  full stiffness).
 
 Counting as the cell disc (:mod:`.counting`): each hole is counted just before the board
 ends. Materials: ``hopper``, ``wheel``, ``board``, each with its seed pair. The wheel's driving
@@ -48,13 +49,13 @@ import numpy as np
 from demcal.core.errors import bad_value
 from demcal.experiments._common import Stopwatch, as_interaction, get_profile, interaction_fields, run_timings, soften
 from demcal.experiments.metering._base import (
-    SKIN_FACTOR,
     Meter,
     check_counts,
     check_gaps,
     check_positive,
     check_seed_size,
     count_run,
+    neighbour_skin,
     too_small_flag,
 )
 from demcal.experiments.metering.counting import CellCounter, ReleaseCatch
@@ -93,15 +94,16 @@ class SeedWheel(Meter):
     belt_spacing: float = 0.10
     hole_directions: int = 16
     board_segments: int = 16
-    skin_factor: float = SKIN_FACTOR
+    skin_factor: float | None = None
 
     def __post_init__(self):
         check_positive("SeedWheel", self, (
             "wheel_diameter", "wheel_width", "hole_diameter", "hole_depth", "hopper_length", "hopper_height",
             "wall_clearance", "board_gap", "release_depth", "speed_rpm", "mean_diameter", "settle_time",
-            "belt_spacing", "skin_factor"))
+            "belt_spacing"))
         check_counts("SeedWheel", self, ("holes", "seed_count", "cells_to_count", "hole_directions", "board_segments"))
         check_seed_size("SeedWheel", self)
+        neighbour_skin("SeedWheel", self, 1.0, 1.0)  # checks skin_factor
         R = self.wheel_diameter / 2
         if self.hole_depth >= 0.5 * R:
             raise bad_value("SeedWheel.hole_depth", self.hole_depth, f"< half the wheel radius {R / 2:.4g} m")
@@ -260,7 +262,8 @@ def _one(particle, hopper, wheel, board, *, particle_particle, particle_hopper, 
     pb = as_interaction("particle_board", particle_board)
     scene, parts = build_scene(p, particle, hopper, wheel, board, pp, ph, pw, pb, seed, prof)
     sim = dc.Simulation(scene, rolling_model=rolling_model, on_lost="remove", threads=threads,
-                        time_step_fraction=time_step_fraction, skin=p.skin_factor * 0.5 * p.max_diameter)
+                        time_step_fraction=time_step_fraction,
+                        skin=neighbour_skin("SeedWheel", p, prof.stiffness_factor, 0.5 * p.max_diameter))
     watch, flags = Stopwatch(), too_small_flag("hole", p.hole_diameter, p.min_diameter)
     # nothing lies under the wheel's bottom (z = -R): a seed one diameter under it falls freely
     catch = ReleaseCatch(catch_z=-p.radius - p.max_diameter, plane_z=-p.radius - p.release_depth, every=1)
