@@ -56,7 +56,7 @@ TABLE8 = {10: ((95.32, 2.39, 2.29), (95.46, 2.33, 2.21)), 15: ((96.53, 1.57, 1.9
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="disc", choices=("disc", "wheel"))
-    ap.add_argument("--seeds", type=int, default=800)
+    ap.add_argument("--seeds", type=int, default=None, help="seeds (default: 800 disc, 450 wheel)")
     ap.add_argument("--sim-time", type=float, default=18.0, help="simulated s (0: until --cells are counted)")
     ap.add_argument("--cells", type=int, default=200, help="cells to count")
     ap.add_argument("--speed", type=float, default=30.0, help="disc speed, r/min")
@@ -75,6 +75,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--target-min", type=float, default=None,
                     help="print the wall time against this target (min) with a verdict (the issue's 5 min)")
     a = ap.parse_args(argv)
+    if a.seeds is None:
+        a.seeds = 450 if a.device == "wheel" else 800
     load0 = os.getloadavg()
     t0, c0 = time.perf_counter(), time.process_time()
     prof = Profile("quick" if a.stiffness == 0.01 else "custom", stiffness_factor=a.stiffness)
