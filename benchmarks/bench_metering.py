@@ -56,7 +56,7 @@ TABLE8 = {10: ((95.32, 2.39, 2.29), (95.46, 2.33, 2.21)), 15: ((96.53, 1.57, 1.9
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="disc", choices=("disc", "wheel"))
-    ap.add_argument("--seeds", type=int, default=800)
+    ap.add_argument("--seeds", type=int, default=None, help="seeds (default: 800 disc, 450 wheel)")
     ap.add_argument("--sim-time", type=float, default=18.0, help="simulated s (0: until --cells are counted)")
     ap.add_argument("--cells", type=int, default=200, help="cells to count")
     ap.add_argument("--speed", type=float, default=30.0, help="disc speed, r/min")
@@ -67,10 +67,16 @@ def main(argv=None) -> dict:
     ap.add_argument("--brush-gap", default="0.5mm", help="gap under the bristle tips")
     ap.add_argument("--brush", default="bristles", choices=("bristles", "rigid"),
                     help="compliant bristle flaps (default) or the rigid rows")
+    ap.add_argument("--skin", type=float, default=None,
+                    help="neighbour skin / largest seed radius (default: the meter's skin_factor)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--output-dir", default=None)
+    ap.add_argument("--target-min", type=float, default=None,
+                    help="print the wall time against this target (min) with a verdict (the issue's 5 min)")
     a = ap.parse_args(argv)
+    if a.seeds is None:
+        a.seeds = 450 if a.device == "wheel" else 800
     load0 = os.getloadavg()
     t0, c0 = time.perf_counter(), time.process_time()
     prof = Profile("quick" if a.stiffness == 0.01 else "custom", stiffness_factor=a.stiffness)
@@ -90,7 +96,8 @@ def main(argv=None) -> dict:
         p = metering.CellDisc(seed_count=a.seeds, speed_rpm=a.speed, cells_to_count=a.cells,
                               time_max=a.sim_time or None, box_length=parse_quantity(a.box_length, "length"),
                               box_width=parse_quantity(a.box_width, "length"), settle_time=a.settle,
-                              brush_gap=parse_quantity(a.brush_gap, "length"), brush_model=a.brush)
+                              brush_gap=parse_quantity(a.brush_gap, "length"), brush_model=a.brush,
+                              **({} if a.skin is None else {"skin_factor": a.skin}))
         r = metering.run(SEED, PLA, brush=NYLON, particle_particle=PP, particle_wall=PW, params=p, profile=prof,
                          seed=a.seed, threads=a.threads, output_dir=a.output_dir)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -109,6 +116,12 @@ def main(argv=None) -> dict:
                                                for k, v in published["bench"].items()},
            "pictures": r.pictures}
     print(json.dumps(out, default=float), flush=True)
+    if a.target_min is not None:
+        ok = wall <= 60 * a.target_min
+        print(f"wall time {wall:.0f} s = {wall / 60:.2f} min for {r.timings['simulated_time_s']:.2f} s simulated, "
+              f"{a.seeds} seeds, {a.threads} thread(s), {r.timings['particle_steps'] / wall:,.0f} particle-steps/s; "
+              f"target <= {a.target_min:g} min: {'WITHIN' if ok else 'OUTSIDE'} (load average before "
+              f"{load0[0]:.1f}, after {os.getloadavg()[0]:.1f})", flush=True)
     return out
 
 

@@ -13,12 +13,26 @@ seed protection board (HDPE) — but gives no drawing: every dimension is an ASS
   fan each) are one binned mesh part; the wheel's sides are discs.
 * hopper over the top of the wheel: side plates just outside the wheel's faces, a back wall
   whose lower edge follows the rim at ``wall_clearance``, and a front wall whose lower edge
-  meets the protection board; ``hopper_length`` along x, ``hopper_height``.
+  meets the protection board; ``hopper_length`` along x, ``hopper_height``. The opening is the
+  fill zone: it spans +-asin(hopper_length / wheel_diameter) of the rim (``fill_half_angle``;
+  24 mm over the 50 mm wheel: +-28.7 deg). ASSUMED so that the rim under the bed's ends is
+  steeper than the seeds' angle of repose (rapeseed 20.4 deg, seed 002): there the seeds flow
+  down onto the rising holes, as in a working seed wheel. The former 16 mm (+-18.7 deg, a rim
+  flatter than the repose angle everywhere under the bed) held the bed still as a block sliding
+  on the rim; a hole passing under it was filled only at the back wall's corner or not at all
+  (measured: 45.8-70.8 % qualified at 20 r/min, empty holes in runs). 30 mm (+-36.9 deg) filled
+  every hole too but its front wall met the rim at a 53 deg wedge where a seed riding a hole was
+  squeezed against the seeds held by the wall (the run stopped at 3.2 s); 24 mm filled 17 of 17
+  holes in 4.5 s without a stop (benchmarks/README.md, "Seed metering III").
 * protection board: a cylindrical shell ``board_gap`` outside the rim from the hopper's front
   wall down to the release point ``release_angle`` (deg from the top, in the turn's direction).
   Its upper edge is the scraper: a seed not in a hole is held back by it (a rigid HDPE shell;
   a squeezed seed stops the run with a flag).
-* release plane ``release_depth`` under the wheel: crossing it is a seed's landing time.
+* release plane ``release_depth`` under the wheel: crossing it is a seed's landing time (a seed
+  one diameter under the wheel is taken out and its free fall to the plane computed,
+  :class:`.counting.ReleaseCatch`). ``skin_factor``: the neighbour-list skin over the largest
+  seed radius (numerical only; None: :data:`._base.SKIN_FACTOR` under a softened profile, 0.2 at
+  full stiffness).
 
 Counting as the cell disc (:mod:`.counting`): each hole is counted just before the board
 ends. Materials: ``hopper``, ``wheel``, ``board``, each with its seed pair. The wheel's driving
@@ -41,9 +55,10 @@ from demcal.experiments.metering._base import (
     check_positive,
     check_seed_size,
     count_run,
+    neighbour_skin,
     too_small_flag,
 )
-from demcal.experiments.metering.counting import CellCounter
+from demcal.experiments.metering.counting import CellCounter, ReleaseCatch
 from demcal.experiments.metering.geometry import strip_with_holes
 from demcal.experiments.result import Result, run_replicates
 
@@ -52,21 +67,25 @@ __all__ = ["SeedWheel", "run"]
 
 @dataclass(frozen=True)
 class SeedWheel(Meter):
-    """Dimensions (m), angles (deg), speed (r/min) and run length of the seed-wheel meter."""
+    """Dimensions (m), angles (deg), speed (r/min) and run length of the seed-wheel meter.
+
+    ``seed_count`` 450 (assumed; the paper gives none): ~10 mm of seeds in the hopper, so ~3
+    layers still cover the wheel after 100 counted holes.
+    """
 
     wheel_diameter: float = 0.050
     wheel_width: float = 0.010
     holes: int = 20
     hole_diameter: float = 2.6e-3
     hole_depth: float = 2.2e-3
-    hopper_length: float = 0.016
+    hopper_length: float = 0.024
     hopper_height: float = 0.020
     wall_clearance: float = 0.3e-3
     board_gap: float = 0.5e-3
     release_angle: float = 150.0
     release_depth: float = 0.020
     speed_rpm: float = 20.0
-    seed_count: int = 300
+    seed_count: int = 450
     mean_diameter: float = 1.96e-3
     std_diameter: float = 0.12e-3
     cells_to_count: int = 100
@@ -75,6 +94,7 @@ class SeedWheel(Meter):
     belt_spacing: float = 0.10
     hole_directions: int = 16
     board_segments: int = 16
+    skin_factor: float | None = None
 
     def __post_init__(self):
         check_positive("SeedWheel", self, (
@@ -83,6 +103,7 @@ class SeedWheel(Meter):
             "belt_spacing"))
         check_counts("SeedWheel", self, ("holes", "seed_count", "cells_to_count", "hole_directions", "board_segments"))
         check_seed_size("SeedWheel", self)
+        neighbour_skin("SeedWheel", self, 1.0, 1.0)  # checks skin_factor
         R = self.wheel_diameter / 2
         if self.hole_depth >= 0.5 * R:
             raise bad_value("SeedWheel.hole_depth", self.hole_depth, f"< half the wheel radius {R / 2:.4g} m")
@@ -106,6 +127,11 @@ class SeedWheel(Meter):
     @property
     def radius(self) -> float:
         return self.wheel_diameter / 2
+
+    @property
+    def fill_half_angle(self) -> float:
+        """Half the rim arc under the hopper's opening (deg): the fill zone."""
+        return math.degrees(math.asin(0.5 * self.hopper_length / self.radius))
 
     @property
     def board_start(self) -> float:
@@ -236,8 +262,12 @@ def _one(particle, hopper, wheel, board, *, particle_particle, particle_hopper, 
     pb = as_interaction("particle_board", particle_board)
     scene, parts = build_scene(p, particle, hopper, wheel, board, pp, ph, pw, pb, seed, prof)
     sim = dc.Simulation(scene, rolling_model=rolling_model, on_lost="remove", threads=threads,
-                        time_step_fraction=time_step_fraction)
+                        time_step_fraction=time_step_fraction,
+                        skin=neighbour_skin("SeedWheel", p, prof.stiffness_factor, 0.5 * p.max_diameter))
     watch, flags = Stopwatch(), too_small_flag("hole", p.hole_diameter, p.min_diameter)
+    # nothing lies under the wheel's bottom (z = -R): a seed one diameter under it falls freely
+    catch = ReleaseCatch(catch_z=-p.radius - p.max_diameter, plane_z=-p.radius - p.release_depth, every=1)
+    hooks = {"callback": catch, "callback_interval": 10 * sim.time_step}
     sim.run(duration=p.settle_time)
     watch.lap("settle")
     R, a = p.radius, p.hole_diameter / 2
@@ -259,7 +289,8 @@ def _one(particle, hopper, wheel, board, *, particle_particle, particle_hopper, 
         angle_of=lambda o: math.atan2(o[0], o[2]),
         count_angle=psi_c, fill_from=-p.board_start, inside=inside, jam_flag=jam_flag, drop=p.release_depth + R,
         part="hole", describe=lambda exc: str(exc)[:160],
-        release_plane=f"{p.release_depth * 1e3:.3g} mm under the wheel", moving="wheel.", axis=(0, 1, 0))
+        release_plane=f"{p.release_depth * 1e3:.3g} mm under the wheel", moving="wheel.", axis=(0, 1, 0),
+        hooks=hooks, release_times=catch.times)
     flags += more
     st = sim.state()
     res = Result("seed_wheel", resp, unc, flags, run_timings(watch, sim),
