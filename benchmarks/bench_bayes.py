@@ -26,12 +26,14 @@ simulations less the confirmation replicates, the target SD assumed (``--sd``) w
 gives none. The seed-metering validation stage is off in both (it is not calibration). Prints
 simulations (every job in the run store), wall time, confirmation mean ± SD vs target, relative
 error, within/outside tolerance, and PASS/FAIL for "bayesian within tolerance with <= half the
-RSM's simulations". Writes benchmarks/results/local/bayes_examples_<example>.json.
+RSM's simulations". Writes benchmarks/results/local/bayes_examples_<example>.json. ``--work DIR``
+keeps the run stores (a killed run resumes when the same command is started again).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -279,14 +281,21 @@ def _row(strategy: str, r: dict) -> dict:
             "within_tolerance": bool(c.get("within_tolerance", False)), "verdict": r["verdict"]}
 
 
-def examples(which: list[str], workers: int, sd: float, initial: int | None, partial: Path | None = None) -> dict:
+def examples(which: list[str], workers: int, sd: float, initial: int | None, partial: Path | None = None,
+             work: Path | None = None) -> dict:
     """Per example, in one run: the RSM chain as the project is, then the bayesian strategy on the
     factors that chain's response-surface stage used (the project's ranges for them, the same
-    confirmation stage and tolerance), its budget half the RSM's simulations less the confirmation."""
+    confirmation stage and tolerance), its budget half the RSM's simulations less the confirmation.
+
+    work: keep each example's two run stores in ``work/<example>/{rsm,bayes}`` (default: a temporary
+    folder, removed after): the same command started again resumes from them (a killed run loses only
+    the simulations in flight)."""
     out = {}
     for ex in which:
         target = EXAMPLES[ex][0]
-        with tempfile.TemporaryDirectory(prefix=f"bench_{ex}_") as tmp:
+        folder = (contextlib.nullcontext(str(work / ex)) if work is not None
+                  else tempfile.TemporaryDirectory(prefix=f"bench_{ex}_"))
+        with folder as tmp:
             print(f"== {ex}: RSM chain (quick profile) ...", flush=True)
             rsm = _run_example(ex, Path(tmp) / "rsm", workers)
             rs = rsm["result"].stage("response_surface")
@@ -367,6 +376,8 @@ def main(argv=None) -> int:
     e.add_argument("--initial", type=int, default=None)
     e.add_argument("--first", choices=["pakchoi", "rapeseed"], default=None,
                    help="with --example both: run this example first (its result is written as soon as known)")
+    e.add_argument("--work", type=Path, default=None,
+                   help="keep the run stores here (<work>/<example>/{rsm,bayes}); run again to resume a killed run")
     a = ap.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
     if a.what == "coverage":
@@ -378,7 +389,7 @@ def main(argv=None) -> int:
         if a.first:
             which = [a.first] + [w for w in which if w != a.first]
         name = f"bayes_examples_{a.example}.json"
-        res = examples(which, a.workers, a.sd, a.initial, partial=OUT / name)
+        res = examples(which, a.workers, a.sd, a.initial, partial=OUT / name, work=a.work)
         (OUT / name).write_text(json.dumps(res, indent=1, default=str), encoding="utf-8")
         print(_table(res))
         return 0

@@ -28,7 +28,8 @@ def tiny(**kw):
 @pytest.fixture(scope="module")
 def sticky_pile(tmp_path_factory):
     out = tmp_path_factory.mktemp("lc")
-    return lc.run(SEED, AL, particle_particle=STICKY, particle_wall=STICKY, params=tiny(),
+    # three side views (not the default two): test_silhouette_views_are_the_views_measured
+    return lc.run(SEED, AL, particle_particle=STICKY, particle_wall=STICKY, params=tiny(silhouette_views=3),
                   profile=TINY, threads=1, output_dir=str(out), vtk=True)
 
 
@@ -44,6 +45,14 @@ def test_sticky_pile_stands_and_is_measured(sticky_pile):
     assert math.isfinite(r.responses["angle_silhouette_deg"])
     assert r.timings["particle_steps_per_s"] > 0 and r.timings["wall_time_s"] > 0
     assert set(r.pictures) == {"side_view", "vtk"}
+
+
+def test_silhouette_views_are_the_views_measured(sticky_pile):
+    # silhouette_views = 3: views at 0, 60, 120 deg, the response their mean
+    views = sticky_pile.details["silhouette"]
+    assert [v["view_azimuth_deg"] for v in views] == [0.0, 60.0, 120.0]
+    assert sticky_pile.responses["angle_silhouette_deg"] == pytest.approx(np.mean([v["angle_deg"] for v in views]))
+    assert lc.LiftedCylinder().silhouette_views == 2  # the default every earlier result used
 
 
 def test_column_settles_below_its_lattice_height(sticky_pile):
@@ -75,6 +84,9 @@ def test_bad_parameters_name_the_field():
         lc.LiftedCylinder(inner_diameter=0.003, outer_diameter=0.01)
     with pytest.raises(ConfigError, match="count"):
         lc.LiftedCylinder(count=None, fill_height=None)
+    for bad in (0, 2.5, True):
+        with pytest.raises(ConfigError, match="silhouette_views"):
+            lc.LiftedCylinder(silhouette_views=bad)
     with pytest.raises(ConfigError, match="profile"):
         lc.run(SEED, AL, particle_particle=STICKY, particle_wall=STICKY, params=tiny(),
                profile="fast")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from demcal.core.errors import MeasurementError
+from demcal.core.errors import ConfigError, MeasurementError
 from demcal.experiments.pile import measure_pile, measure_silhouette, pile_flanks
 
 
@@ -89,3 +89,14 @@ def test_zhou2002_correlation_matches_the_formula_and_rejects_bad_input():
     assert zhou2002_angle_deg(0.35, 0.38, 0.0155, 0.0155, 4e-3) < base
     with pytest.raises(DemcalError, match="rolling_friction_pw"):
         zhou2002_angle_deg(0.35, 0.38, 0.0155, 0.0, 1.96e-3)
+
+
+def test_silhouette_azimuths_spread_over_half_a_turn():
+    from demcal.experiments.pile import silhouette_azimuths_deg
+
+    assert silhouette_azimuths_deg() == (0.0, 90.0)  # the default: what every earlier result used
+    assert silhouette_azimuths_deg(1) == (0.0,)
+    assert silhouette_azimuths_deg(12)[1] == pytest.approx(15.0) and max(silhouette_azimuths_deg(12)) < 180
+    for bad in (0, -1, 2.0, True):
+        with pytest.raises(ConfigError, match="silhouette_views"):
+            silhouette_azimuths_deg(bad)

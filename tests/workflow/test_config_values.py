@@ -148,6 +148,24 @@ def test_default_value_in_a_cross_check_says_so(tmp_path):
     assert "experiment.params.outer_diameter = 0.025 is not allowed" in msg and "(its default value)" in msg
 
 
+def test_silhouette_views_from_toml_reach_the_pile_experiment(tmp_path):
+    from demcal.experiments import lifted_cylinder
+    from demcal.workflow.plan import base_experiment
+
+    project = load(_write(tmp_path, replace=(("count = 40", "count = 40\nsilhouette_views = 6"),)))
+    job = base_experiment(project)
+    assert job["settings"]["silhouette_views"] == 6
+    assert lifted_cylinder.LiftedCylinder(**job["settings"]).silhouette_views == 6
+    # not given: the experiment's default (2 views), the job unchanged (stores keep their keys)
+    assert "silhouette_views" not in base_experiment(load(_write(tmp_path)))["settings"]
+
+
+@pytest.mark.parametrize("value", ["0", "2.5", '"4"'])
+def test_silhouette_views_must_be_a_whole_number(tmp_path, value):
+    msg = _error(tmp_path, replace=(("count = 40", f"count = 40\nsilhouette_views = {value}"),))
+    assert "experiment.params.silhouette_views" in msg and "an integer >= 1" in msg
+
+
 def test_surface_energy_from_toml_reaches_the_kernel_pair_table(tmp_path):
     """One value, one name, from the project file to the engine's table column."""
     from demcal.experiments import lifted_cylinder

@@ -42,7 +42,7 @@ from demcal.experiments._common import (
     run_timings,
     soften,
 )
-from demcal.experiments.pile import measure_pile, measure_silhouette
+from demcal.experiments.pile import measure_pile, measure_silhouette, silhouette_azimuths_deg
 from demcal.experiments.result import Result, pile_result, run_replicates
 
 __all__ = ["Funnel", "run"]
@@ -56,6 +56,8 @@ class Funnel:
     top_diameter, outlet_diameter, cone_height: the funnel; outlet_height: outlet above the
     base; base_diameter: the base disc. rest_speed: rms speed (m/s) counted as at rest.
     time_max: simulated-time limit (s; seed 000 simulated 6 s). clog_window: clog check (s).
+    silhouette_views: side views rendered for ``angle_silhouette_deg`` (evenly over 180 deg, their
+    mean; 2 = 0 and 90 deg).
     """
 
     mass: float | None = 0.030
@@ -73,8 +75,13 @@ class Funnel:
     check_interval: float = 0.01
     clog_window: float = 0.2
     n_planes: int = 4
+    silhouette_views: int = 2
 
     def __post_init__(self):
+        if isinstance(self.silhouette_views, bool) or not isinstance(self.silhouette_views, int) \
+                or self.silhouette_views < 1:
+            raise bad_value("Funnel.silhouette_views", self.silhouette_views,
+                            "an integer >= 1 (side views over 180 deg; 2 = 0 and 90 deg)")
         for name in ("fill_time", "mean_diameter", "top_diameter", "outlet_diameter",
                      "cone_height", "outlet_height", "base_diameter", "rest_speed", "time_max",
                      "check_interval", "clog_window"):
@@ -190,7 +197,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
         meas = measure_pile(pos, rad, n_planes=p.n_planes)
         flags += meas.flags
         details["pile"] = meas.to_dict()
-        sil_deg, sil = measure_silhouette(pos, rad)
+        sil_deg, sil = measure_silhouette(pos, rad, view_azimuths_deg=silhouette_azimuths_deg(p.silhouette_views))
         details["silhouette"] = [q.to_dict() for q in sil]
     except MeasurementError as exc:
         flags.append(f"pile could not be measured: {exc}")

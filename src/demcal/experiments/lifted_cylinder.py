@@ -49,7 +49,7 @@ from demcal.experiments._common import (
     run_timings,
     soften,
 )
-from demcal.experiments.pile import measure_pile, measure_silhouette
+from demcal.experiments.pile import measure_pile, measure_silhouette, silhouette_azimuths_deg
 from demcal.experiments.result import Result, pile_result, run_replicates
 
 __all__ = ["FILL_PACKING_FRACTION", "LiftedCylinder", "run"]
@@ -70,7 +70,8 @@ class LiftedCylinder:
     normal size distribution truncated at 3 SD. tube_height: tube length; lift_speed: m/s.
     rest_speed: rms speed (m/s) below which the bed / pile counts as at rest.
     settle_time_max, lift_time_max, relax_time_max: simulated-time limits (s) of each stage.
-    check_interval: how often (s) the stop criteria are evaluated.
+    check_interval: how often (s) the stop criteria are evaluated. silhouette_views: side views
+    rendered for ``angle_silhouette_deg`` (evenly over 180 deg, their mean; 2 = 0 and 90 deg).
     """
 
     inner_diameter: float = 0.019
@@ -88,8 +89,13 @@ class LiftedCylinder:
     relax_time_max: float = 1.5
     check_interval: float = 0.01
     n_planes: int = 4
+    silhouette_views: int = 2
 
     def __post_init__(self):
+        if isinstance(self.silhouette_views, bool) or not isinstance(self.silhouette_views, int) \
+                or self.silhouette_views < 1:
+            raise bad_value("LiftedCylinder.silhouette_views", self.silhouette_views,
+                            "an integer >= 1 (side views over 180 deg; 2 = 0 and 90 deg)")
         for name in ("inner_diameter", "outer_diameter", "tube_height", "mean_diameter", "lift_speed",
                      "plate_half_size", "rest_speed", "settle_time_max", "relax_time_max",
                      "check_interval"):
@@ -287,7 +293,8 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
         meas = measure_pile(st.positions, st.radii, n_planes=p.n_planes)
         flags += meas.flags
         details["pile"] = meas.to_dict()
-        sil_deg, sil = measure_silhouette(st.positions, st.radii)
+        sil_deg, sil = measure_silhouette(st.positions, st.radii,
+                                          view_azimuths_deg=silhouette_azimuths_deg(p.silhouette_views))
         details["silhouette"] = [r.to_dict() for r in sil]
     except MeasurementError as exc:
         # keep the run (state, timings) and say why there is no angle rather than lose it all

@@ -41,7 +41,8 @@ from demcal.core.errors import MeasurementError, bad_value
 from demcal.measurements.repose import FlankFit, fit_flank
 
 __all__ = ["FlankProfile", "PileMeasurement", "measure_pile", "measure_silhouette",
-           "pile_flanks", "render_silhouette", "SilhouetteMeasurement", "zhou2002_angle_deg"]
+           "pile_flanks", "render_silhouette", "SilhouetteMeasurement", "silhouette_azimuths_deg",
+           "zhou2002_angle_deg"]
 
 
 @dataclass(frozen=True)
@@ -274,6 +275,21 @@ def _toe_cut(x, z, zmin):
     low = np.flatnonzero(z < zmin)
     end = int(low[0]) if low.size else len(x)
     return x[:end], z[:end]
+
+
+def silhouette_azimuths_deg(views: int = 2) -> tuple[float, ...]:
+    """``views`` camera azimuths (deg) evenly over 180 deg: the side views a lab photographs.
+
+    A view from the opposite side is the mirror image of the same silhouette, so 180 deg holds
+    every distinct view; 2 (0 and 90 deg) is the default of every pile experiment. Each view
+    gives two flanks; averaging more views averages out the pile's azimuthal bumps.
+
+    >>> silhouette_azimuths_deg(4)
+    (0.0, 45.0, 90.0, 135.0)
+    """
+    if isinstance(views, bool) or not isinstance(views, int | np.integer) or views < 1:
+        raise bad_value("silhouette_views", views, "an integer >= 1 (side views over 180 deg)")
+    return tuple(180.0 * i / int(views) for i in range(int(views)))
 
 
 def measure_silhouette(positions, radii, *, center=(0.0, 0.0), base=0.0, view_azimuths_deg=(0.0, 90.0),

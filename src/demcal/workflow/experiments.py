@@ -469,6 +469,13 @@ def execute_job(job: dict) -> dict:
                 "host": os.uname().nodename}
 
 
+# ---- pile photo: how many side views are averaged --------------------------------------------------
+# A lab photographs a pile from several sides; ``silhouette_views`` renders that many views evenly over
+# 180 deg and averages them (default 2: 0 and 90 deg, what every earlier result used; the project's
+# key is checked as an integer >= 1 like every "count" setting).
+for _name in ("funnel", "lifted_cylinder"):
+    KINDS[_name] = dataclasses.replace(KINDS[_name], settings={**KINDS[_name].settings, "silhouette_views": "count"})
+
 # ---- seed 001 (coated alfalfa): multi-sphere seeds in the piles, seed-on-powder tests --------------
 # The pile kinds take [experiment.shape] (a clump fitted to the measured seed); the three
 # seed-powder kinds put a seed (clump or sphere) against a layer of the (scaled) powder:
