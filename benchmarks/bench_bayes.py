@@ -304,9 +304,9 @@ def examples(which: list[str], workers: int, sd: float, initial: int | None, par
             reps = project.stages.confirmation.replicates
             max_runs = rsm["simulations"] // 2 - reps
             k = len(names)
-            # 3 per parameter, less if that leaves fewer than 2 batches, never fewer than k + 1 (a GP over
-            # k parameters needs that many points to start from)
-            init = initial if initial is not None else min(3 * k, max(k + 1, max_runs - 2 * workers))
+            # 3 per parameter, less if that leaves fewer than 2 batches, never fewer than k + 2 (the points
+            # the strategy's surrogate over k parameters needs; k + 1 left rapeseed's first fit short)
+            init = initial if initial is not None else min(3 * k, max(k + 2, max_runs - 2 * workers))
             given_sd = project.targets[target].sd
             sd_note = (f"target SD {given_sd} from the project" if given_sd is not None else
                        f"target SD {sd} deg ASSUMED (the project gives none)")

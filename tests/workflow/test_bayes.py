@@ -282,3 +282,28 @@ def test_changed_parameters_with_an_existing_store_are_a_clear_error_not_a_reuse
     path.write_text(text.replace("[parameters.mur]", "[parameters.mu_r]"), encoding="utf-8")
     with pytest.raises(WorkflowError, match=r"parameters\.mu_r is new.*parameters\.mur was calibrated"):
         calibrate(load(path), executor=None)  # demcal status / report say it too
+
+
+def test_a_design_too_small_for_the_surrogate_is_extended_not_a_crash(tmp_path):
+    # 3 initial points for 2 parameters: the surrogate needs 4 (parameters + 2). Before, the first fit
+    # raised "only 3 of 3 runs have a finite angle_deg" (the rapeseed benchmark, 2026-12-15); now a
+    # space-filling batch is added, then the strategy goes on as usual, and resumes to the same result.
+    from demcal.report import write_report
+
+    text = PROJECT.replace("max_runs = 32", "max_runs = 9\ninitial_runs = 3").replace("batch = 4", "batch = 2")
+    text = text.replace("steps = 300", "steps = 100")
+    text = text.replace("[stages.confirmation]\nreplicates = 2", "[stages.confirmation]\nenabled = false")
+    path = _write(tmp_path, text)
+    res = calibrate(load(path), executor=SerialExecutor())
+    sm = res.stage("bayesian").summary
+    assert res.complete and sm["runs_used"] == 9
+    its = sm["iterations"]
+    assert "fill" in its[0] and its[0]["posterior"] is None and its[0]["points"] == 3
+    assert "fill" not in its[1] and its[1]["posterior"] is not None  # 5 points: fitted from here on
+    with open_store(load(path)) as s:
+        rows = [json.loads(r["parameters"]) if isinstance(r["parameters"], str) else r["parameters"]
+                for r in s.stage_jobs("bayesian.main")]
+    assert len({json.dumps(r, sort_keys=True) for r in rows}) == 9  # the fill points are new points
+    again = calibrate(load(path), executor=None)  # status / report: rebuild, run nothing
+    assert again.stage("bayesian").summary["posterior"] == sm["posterior"]
+    assert "runs per iteration" in write_report(res, tmp_path / "report").read_text()

@@ -85,7 +85,10 @@ def iterations_figure(iterations: list[dict]) -> str:
     ax.set_xlabel("iteration (0: space-filling design)")
     ax.set_ylabel("runs")
     ax2 = ax.twinx()
-    ax2.semilogy(it, [max(d["surrogate_ratio"], 1e-6) for d in iterations], "o-", color="tab:red")
+    # a fill batch (design too small for a surrogate) has no ratio: left out of the line
+    fitted = [(d["iteration"], max(d["surrogate_ratio"], 1e-6)) for d in iterations
+              if d.get("surrogate_ratio") is not None]
+    ax2.semilogy([i for i, _ in fitted], [r for _, r in fitted], "o-", color="tab:red")
     ax2.set_ylabel("surrogate variance / target SD²", color="tab:red")
     fig.tight_layout()
     return png_base64(fig)

@@ -129,6 +129,10 @@ class _Test:
         self.targets = {r: (float(t.value), float(t.sd)) for r, t in project.targets.items()}
 
 
+def _finite(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
 @register_strategy
 class BayesianStrategy(Strategy):
     """Sequential Bayesian calibration (see the module docstring)."""
@@ -240,6 +244,7 @@ class BayesianStrategy(Strategy):
         rows: list[dict] = []          # every design point so far, in run order
         iters: list[dict] = []
         state = None
+        fill = False  # the last batch left too few finite responses for a surrogate: extend the design
         k = 0
         while True:
             rec = stored.get(f"bayesian.iteration.{k}")
@@ -249,6 +254,8 @@ class BayesianStrategy(Strategy):
                 new = self._initial_rows(project, names, low, high, self._initial(project, s, batch))
             elif ctx.executor is None:
                 break  # the next batch is chosen when the calibration runs again
+            elif fill:
+                new = self._fill_rows(rows, names, low, high, batch, project.project.seed + k)
             else:
                 new = self._propose(state, names, low, high, batch, len(rows), len(tests), project.project.seed + k)
             if rec is None:
@@ -263,6 +270,23 @@ class BayesianStrategy(Strategy):
                 result.complete = False
                 return
             nxt_stored = f"bayesian.iteration.{k + 1}" in stored
+            short = self._short(ctx, tests, rows)
+            budget_left = (s.max_runs - len(rows) * len(tests)) // len(tests)
+            if short and budget_left >= 1:
+                # a design smaller than the surrogate needs (a small initial_runs, or failed runs):
+                # more space-filling points, not a fit that cannot be made
+                fill = True
+                it = {"iteration": k, "rows": new, "runs": len(new) * len(tests), "posterior": None,
+                      "surrogate_ratio": None, "change": None, "stop": None,
+                      "fill": f"{short}: the space-filling design is extended"}
+                if k == 0:
+                    it["space"] = space
+                iters.append(it)
+                ctx.save_stage(f"bayesian.iteration.{k}", 1000 + k, {"summary": it})
+                batch = min(batch, budget_left)
+                k += 1
+                continue
+            fill = False
             cached = (rec or {}).get("summary", {}).get("posterior")
             if cached is not None and nxt_stored:
                 iters.append(rec["summary"])  # decided before: the next batch is already stored
@@ -273,7 +297,7 @@ class BayesianStrategy(Strategy):
                   "posterior": state["posterior"], "surrogate_ratio": state["surrogate_ratio"]}
             if k == 0:
                 it["space"] = space  # what the stored proposals were drawn over (checked on resume)
-            prev = iters[-1]["posterior"] if iters else None
+            prev = iters[-1]["posterior"] if iters else None  # None after a fill batch
             it["change"] = _change(prev, state["posterior"]) if prev else None
             runs_used = len(rows) * len(tests)
             stable = (k >= s.min_iterations and it["change"] is not None
@@ -309,6 +333,34 @@ class BayesianStrategy(Strategy):
         make = sobol if self.settings.design == "sobol" else latin_hypercube
         design = make(space, n, seed=project.project.seed)
         return [dict(zip(names, map(float, r), strict=True)) for r in design.actual]
+
+    def _short(self, ctx, tests, rows) -> str | None:
+        """Why the runs so far cannot carry a surrogate yet (fewer finite responses than a test's
+        parameters + 2), or None."""
+        for t in tests:
+            recs = ctx.store.stage_jobs(t.stage)[: len(rows)]
+            for resp in t.targets:
+                n = sum(1 for r in recs if r["status"] == "done" and _finite(((r.get("result") or {})
+                                                                            .get("responses") or {}).get(resp)))
+                if n < len(t.names) + 2:
+                    return (f"test {t.name}: {n} of {len(recs)} runs have a finite {resp}, its surrogate "
+                            f"needs {len(t.names) + 2}")
+        return None
+
+    def _fill_rows(self, rows, names, low, high, batch, seed) -> list[dict]:
+        """``batch`` more space-filling points: greedy maximin (coded units) over a Latin hypercube of
+        candidates, away from every point so far."""
+        from scipy.stats import qmc
+
+        cands = 2.0 * qmc.LatinHypercube(len(names), seed=seed).random(256) - 1.0
+        have = [sg.to_coded(np.array([[r[n] for n in names]]), low, high)[0] for r in rows]
+        out = []
+        for _ in range(batch):
+            pts = np.array(have + out)
+            d = np.min(np.linalg.norm(cands[:, None, :] - pts[None, :, :], axis=2), axis=1)
+            out.append(cands[int(np.argmax(d))])
+        act = sg.to_actual(np.array(out), low, high)
+        return [dict(zip(names, map(float, r), strict=True)) for r in act]
 
     def _run(self, ctx, test: _Test, rows: list[dict], first: int, names) -> list[dict]:
         """Register and run ``rows`` (indices first...) of one test; the job records in order."""
