@@ -31,8 +31,10 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="us
 
 @pytest.fixture
 def slow_project(tmp_path):
+    # runs of 3 s: the 15 runs take ~22 s on 2 workers, so a loaded host still has the signal
+    # arrive mid-stage (with 1 s runs every run had finished before the SIGINT under load ~4)
     p = tmp_path / "slow.toml"
-    p.write_text(ANALYTIC.replace("params = {noise = 0.05}", 'params = {noise = 0.05, sleep = "1 s"}'),
+    p.write_text(ANALYTIC.replace("params = {noise = 0.05}", 'params = {noise = 0.05, sleep = "3 s"}'),
                  encoding="utf-8")
     return p
 
