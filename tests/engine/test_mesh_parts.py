@@ -234,3 +234,41 @@ def test_second_contact_without_a_free_slot_gets_one_and_keeps_pushing():
     assert st["overflow"] >= 1 and st["wall_contacts"] == 2 and st["slots"] >= 2
     W = RHO * 4 / 3 * math.pi * R**3 * G
     assert sim.wall_loads()["groove"]["force"] == pytest.approx([0, 0, -W], rel=1e-4, abs=1e-6 * W)
+
+
+def _pile_on_floor(motion=None):
+    s, ball, wall = _scene()
+    floor = s.add_mesh(_grid_floor(40, 0.012), wall, name="floor", motion=motion)
+    g = np.linspace(-0.003, 0.003, 3)
+    pos = np.array(np.meshgrid(g, g, [R, 3.2 * R])).reshape(3, -1).T  # the lower layer on the floor
+    rng = np.random.default_rng(5)
+    vel = np.zeros((len(pos), 3))
+    vel[1::2] = rng.normal(0.0, 0.05, (len(pos) // 2, 3))  # the upper layer falls onto it, scattered
+    s.add_spheres(pos, np.full(len(pos), R), material=ball, velocities=vel)
+    return s, floor
+
+
+def test_resting_part_lists_are_tighter_and_change_nothing():
+    """A part at rest lists only the facets a sphere can reach moving skin/2 (a part that may move
+    needs the whole skin): fewer candidates, the same trajectories bit for bit. The 'moving'
+    floor has a rotation that starts only at t = 1000 s, so it never moves in the run."""
+    rest = dc.Simulation(_pile_on_floor()[0], threads=1)
+    later = dc.Simulation(_pile_on_floor(dc.Motion(angular_velocity=1.0, start=1000.0))[0], threads=1)
+    assert rest.mesh_stats()["candidates"] < later.mesh_stats()["candidates"]
+    rest.run(steps=1500)
+    later.run(steps=1500)
+    assert rest.mesh_stats()["wall_contacts"] >= 5  # the lower layer is on the floor
+    assert np.array_equal(rest.state().positions, later.state().positions)
+    assert np.array_equal(rest.state().angular_velocities, later.state().angular_velocities)
+
+
+def test_a_resting_part_set_turning_gets_lists_with_room_for_its_motion():
+    scene, floor = _pile_on_floor()
+    sim = dc.Simulation(scene, threads=1)
+    sim.run(steps=200)
+    tight = sim.mesh_stats()["candidates"]
+    sim.set_spin(sim.part_index([floor]), [2.0])
+    assert not sim._mesh.lists_too_tight()
+    assert sim.mesh_stats()["candidates"] > tight
+    sim.run(steps=200)  # turns without losing a contact it should see
+    assert sim.mesh_stats()["wall_contacts"] >= 5

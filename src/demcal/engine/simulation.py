@@ -281,6 +281,8 @@ class Simulation:
                 parts.add(int(self._wpart[k]))
         for p in sorted(parts):  # a part moves as one body
             self._mesh.set_motion(p, motion, self.time)
+        if parts and self._mesh.lists_too_tight():
+            self._rebuild_mesh()
         self._update_wall_candidates()
         self._device_stale = True
 
@@ -306,6 +308,8 @@ class Simulation:
         their axis, axis point and time window kept: for a compliant part whose motion a model
         integrates step by step (e.g. a brush's hinged flaps)."""
         self._mesh.pang[parts] = np.asarray(rates, dtype=float)
+        if self._mesh.lists_too_tight():  # a part at rest starts turning: lists with room for it
+            self._rebuild_mesh()
         self._device_stale = True
 
     def wall_origin(self, walls: WallGroup | int) -> np.ndarray:
@@ -414,7 +418,7 @@ class Simulation:
 
     def _rebuild_mesh(self) -> None:
         if self._mesh.nparts:
-            self._mesh.rebuild(self._n, self._pos, self._rad, self.skin)
+            self._mesh.rebuild(self._n, self._pos, self._rad, self.skin, self._pos_ref, self._mat, self._coef)
 
     def _old_list(self):
         return self._nb[0], self._nb[1], self._nb[4]

@@ -89,8 +89,8 @@ class MeshArrays(NamedTuple):
     cos_smooth: float
 
 
-# scratch columns per candidate
-_NX, _NY, _NZ, _DIST, _REGION, _STATE, _SLOT = 0, 1, 2, 3, 4, 5, 6
+# scratch columns per touching candidate (rows 0..nt-1; _CAND: its index in the particle's candidates)
+_NX, _NY, _NZ, _DIST, _REGION, _STATE, _SLOT, _CAND = 0, 1, 2, 3, 4, 5, 6, 7
 SCRATCH_COLS = 8
 # states
 _FAR, _DROPPED, _KEPT = 0.0, 1.0, 2.0
@@ -106,61 +106,82 @@ def _connected(tvid, t, u):
 
 
 @njit(cache=True, inline="always")
+def _body_point(p, pR, pt, x, y, z):
+    """World point (x, y, z) in part p's frame: R^T (x - t)."""
+    R = pR[p]
+    dx, dy, dz = x - pt[p, 0], y - pt[p, 1], z - pt[p, 2]
+    return (R[0, 0] * dx + R[1, 0] * dy + R[2, 0] * dz,
+            R[0, 1] * dx + R[1, 1] * dy + R[2, 1] * dz,
+            R[0, 2] * dx + R[1, 2] * dy + R[2, 2] * dz)
+
+
+@njit(cache=True, inline="always")
+def _facet_normal(t, xb, yb, zb, ri, edge, R, ta, tab, tac, tn):
+    """Step 1 for facet t and the body point (xb, yb, zb): (world normal towards the particle,
+    distance, region, reached). A facet whose plane is farther than the reach (r - edge) gets
+    its face normal without the closest-point work: most candidates stop there."""
+    nbx, nby, nbz = tn[t, 0], tn[t, 1], tn[t, 2]
+    hp = nbx * (xb - ta[t, 0]) + nby * (yb - ta[t, 1]) + nbz * (zb - ta[t, 2])
+    if ri - abs(hp) <= edge:  # the facet's plane is at least as far as the facet
+        sg = 1.0 if hp >= 0.0 else -1.0  # the face normal towards the particle (for spring transfer)
+        return (sg * (R[0, 0] * nbx + R[0, 1] * nby + R[0, 2] * nbz),
+                sg * (R[1, 0] * nbx + R[1, 1] * nby + R[1, 2] * nbz),
+                sg * (R[2, 0] * nbx + R[2, 1] * nby + R[2, 2] * nbz), abs(hp), TRI_FACE, False)
+    # tuples, not row views: no array structs built per facet
+    r = triangle_closest((ta[t, 0], ta[t, 1], ta[t, 2]), (tab[t, 0], tab[t, 1], tab[t, 2]),
+                         (tac[t, 0], tac[t, 1], tac[t, 2]), (nbx, nby, nbz), xb, yb, zb)
+    return (R[0, 0] * r[3] + R[0, 1] * r[4] + R[0, 2] * r[5],
+            R[1, 0] * r[3] + R[1, 1] * r[4] + R[1, 2] * r[5],
+            R[2, 0] * r[3] + R[2, 1] * r[4] + R[2, 2] * r[5], r[6], r[7], ri - r[6] > edge)
+
+
+@njit(cache=True, inline="always")
+def _edge(i, p, rad, mat, pmat, coef):
+    """The reach margin of particle i on part p: 0, or the JKR break-off overlap (< 0)."""
+    gam = coef[mat[i], pmat[p], C_GAMMA]
+    return jkr_break(coef[mat[i], pmat[p], C_E_STAR], rad[i], gam) if gam > 0.0 else 0.0
+
+
+@njit(cache=True, inline="always")
 def _row_contacts(i, k0, k1, s, ctri, pos, rad, mat, ta, tab, tac, tn, tpart, tvid, pmat, pR, pt,
                   coef, cos_smooth):
-    """Steps 1-3 for particle i: scratch rows 0..k1-k0 get normal (world), distance, region and
-    state (_FAR, _DROPPED, _KEPT)."""
+    """Steps 1-3 for particle i: scratch rows 0..nt-1 get, for each touching candidate in
+    candidate order, normal (world), distance, region, state (_DROPPED, _KEPT) and its index in
+    the candidates; returns nt. Candidates that do not touch leave no row (steps 2-4 never
+    read them: the slot transfer recomputes the one normal it needs, _facet_normal)."""
     ri = rad[i]
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     last = -1
     xb, yb, zb, edge = 0.0, 0.0, 0.0, 0.0
+    nt = 0
     for q in range(k1 - k0):
         t = ctri[k0 + q]
         p = tpart[t]
         if p != last:
-            R = pR[p]
-            dx, dy, dz = x - pt[p, 0], y - pt[p, 1], z - pt[p, 2]
-            xb = R[0, 0] * dx + R[1, 0] * dy + R[2, 0] * dz
-            yb = R[0, 1] * dx + R[1, 1] * dy + R[2, 1] * dz
-            zb = R[0, 2] * dx + R[1, 2] * dy + R[2, 2] * dz
-            gam = coef[mat[i], pmat[p], C_GAMMA]
-            edge = jkr_break(coef[mat[i], pmat[p], C_E_STAR], ri, gam) if gam > 0.0 else 0.0
+            xb, yb, zb = _body_point(p, pR, pt, x, y, z)
+            edge = _edge(i, p, rad, mat, pmat, coef)
             last = p
-        R = pR[p]
-        s[q, _SLOT] = -1.0
-        # the facet's plane is at least as far as the facet: most candidates stop here
-        nbx, nby, nbz = tn[t, 0], tn[t, 1], tn[t, 2]
-        hp = nbx * (xb - ta[t, 0]) + nby * (yb - ta[t, 1]) + nbz * (zb - ta[t, 2])
-        if ri - abs(hp) <= edge:
-            sg = 1.0 if hp >= 0.0 else -1.0  # the face normal towards the particle (for spring transfer)
-            s[q, _NX] = sg * (R[0, 0] * nbx + R[0, 1] * nby + R[0, 2] * nbz)
-            s[q, _NY] = sg * (R[1, 0] * nbx + R[1, 1] * nby + R[1, 2] * nbz)
-            s[q, _NZ] = sg * (R[2, 0] * nbx + R[2, 1] * nby + R[2, 2] * nbz)
-            s[q, _DIST] = abs(hp)
-            s[q, _REGION] = TRI_FACE
-            s[q, _STATE] = _FAR
+        nx, ny, nz, dist, region, reached = _facet_normal(t, xb, yb, zb, ri, edge, pR[p], ta, tab, tac, tn)
+        if not reached:
             continue
-        # tuples, not row views: no array structs built per facet
-        r = triangle_closest((ta[t, 0], ta[t, 1], ta[t, 2]), (tab[t, 0], tab[t, 1], tab[t, 2]),
-                             (tac[t, 0], tac[t, 1], tac[t, 2]), (nbx, nby, nbz), xb, yb, zb)
-        s[q, _NX] = R[0, 0] * r[3] + R[0, 1] * r[4] + R[0, 2] * r[5]
-        s[q, _NY] = R[1, 0] * r[3] + R[1, 1] * r[4] + R[1, 2] * r[5]
-        s[q, _NZ] = R[2, 0] * r[3] + R[2, 1] * r[4] + R[2, 2] * r[5]
-        s[q, _DIST] = r[6]
-        s[q, _REGION] = r[7]
-        s[q, _STATE] = _KEPT if ri - r[6] > edge else _FAR
-    m = k1 - k0
+        s[nt, _NX], s[nt, _NY], s[nt, _NZ] = nx, ny, nz
+        s[nt, _DIST] = dist
+        s[nt, _REGION] = region
+        s[nt, _STATE] = _KEPT
+        s[nt, _SLOT] = -1.0
+        s[nt, _CAND] = q
+        nt += 1
     tol = 1e-9 * ri
     # 2. edge / vertex contacts that a connected facet already covers (decided on the touching
     # set only, so the result does not depend on the order of the candidates)
-    for q in range(m):
-        if s[q, _STATE] == _FAR or s[q, _REGION] == TRI_FACE:
+    for q in range(nt):
+        if s[q, _REGION] == TRI_FACE:
             continue
-        t = ctri[k0 + q]
-        for u in range(m):
-            if u == q or s[u, _STATE] == _FAR:
+        t = ctri[k0 + int(s[q, _CAND])]
+        for u in range(nt):
+            if u == q:
                 continue
-            tu = ctri[k0 + u]
+            tu = ctri[k0 + int(s[u, _CAND])]
             if tpart[tu] != tpart[t] or not _connected(tvid, t, tu):
                 continue
             if s[u, _REGION] == TRI_FACE:
@@ -174,61 +195,66 @@ def _row_contacts(i, k0, k1, s, ctri, pos, rad, mat, ta, tab, tac, tn, tpart, tv
             if same and (s[u, _REGION] < s[q, _REGION] or (s[u, _REGION] == s[q, _REGION] and tu < t)):
                 s[q, _STATE] = -_DROPPED
                 break
-    for q in range(m):
+    for q in range(nt):
         if s[q, _STATE] < 0.0:
             s[q, _STATE] = _DROPPED
     # 3. near-parallel contacts of one part: the deepest pushes
-    for q in range(m):
+    for q in range(nt):
         if s[q, _STATE] != _KEPT:
             continue
-        t = ctri[k0 + q]
-        for u in range(m):
+        t = ctri[k0 + int(s[q, _CAND])]
+        for u in range(nt):
             if u == q or abs(s[u, _STATE]) != _KEPT:
                 continue
-            tu = ctri[k0 + u]
+            tu = ctri[k0 + int(s[u, _CAND])]
             if tpart[tu] != tpart[t]:
                 continue
             dot = s[q, _NX] * s[u, _NX] + s[q, _NY] * s[u, _NY] + s[q, _NZ] * s[u, _NZ]
             if dot > cos_smooth and (s[u, _DIST] < s[q, _DIST] or (s[u, _DIST] == s[q, _DIST] and tu < t)):
                 s[q, _STATE] = -_KEPT  # dropped, but still a member of the set compared against
                 break
-    for q in range(m):
+    for q in range(nt):
         if s[q, _STATE] < 0.0:
             s[q, _STATE] = _DROPPED
+    return nt
 
 
 @njit(cache=True, inline="always")
-def _assign_slots(k0, k1, s, ctri, tpart, s0, s1, stri, shist, cos_smooth):
+def _assign_slots(i, k0, k1, nt, s, ctri, tpart, s0, s1, stri, shist, cos_smooth, pos, rad, mat, ta, tab, tac,
+                  tn, pmat, pR, pt, coef):
     """Step 4: scratch column _SLOT gets each kept contact's history slot (-1: none free)."""
-    m = k1 - k0
     # a facet that keeps pushing keeps its slot
-    for q in range(m):
+    for q in range(nt):
         if s[q, _STATE] != _KEPT:
             continue
-        t = ctri[k0 + q]
+        t = ctri[k0 + int(s[q, _CAND])]
         for j in range(s0, s1):
             if stri[j] == t:
                 s[q, _SLOT] = j
                 break
     # a new contact takes the spring of a neighbouring facet of the part that stopped pushing
-    for q in range(m):
+    for q in range(nt):
         if s[q, _STATE] != _KEPT or s[q, _SLOT] >= 0.0:
             continue
-        t = ctri[k0 + q]
+        t = ctri[k0 + int(s[q, _CAND])]
         best, best_dot = -1, cos_smooth
         for j in range(s0, s1):
             tj = stri[j]
             if tj < 0 or tpart[tj] != tpart[t]:
                 continue
             used = False
-            for u in range(m):
+            for u in range(nt):
                 if s[u, _SLOT] == j:
                     used = True
             if used:
                 continue
-            for u in range(m):  # the old facet's current normal
+            for u in range(k1 - k0):  # the old facet's current normal (if it is still a candidate)
                 if ctri[k0 + u] == tj:
-                    dot = s[q, _NX] * s[u, _NX] + s[q, _NY] * s[u, _NY] + s[q, _NZ] * s[u, _NZ]
+                    p = tpart[tj]
+                    xb, yb, zb = _body_point(p, pR, pt, pos[i, 0], pos[i, 1], pos[i, 2])
+                    r = _facet_normal(tj, xb, yb, zb, rad[i], _edge(i, p, rad, mat, pmat, coef), pR[p], ta, tab,
+                                      tac, tn)
+                    dot = s[q, _NX] * r[0] + s[q, _NY] * r[1] + s[q, _NZ] * r[2]
                     if dot > best_dot:
                         best, best_dot = j, dot
                     break
@@ -240,19 +266,19 @@ def _assign_slots(k0, k1, s, ctri, tpart, s0, s1, stri, shist, cos_smooth):
         if stri[j] < 0:
             continue
         used = False
-        for u in range(m):
+        for u in range(nt):
             if s[u, _SLOT] == j:
                 used = True
         if not used:
             stri[j] = -1
             for c in range(shist.shape[1]):
                 shist[j, c] = 0.0
-    for q in range(m):
+    for q in range(nt):
         if s[q, _STATE] != _KEPT or s[q, _SLOT] >= 0.0:
             continue
         for j in range(s0, s1):
             if stri[j] < 0:
-                stri[j] = ctri[k0 + q]
+                stri[j] = ctri[k0 + int(s[q, _CAND])]
                 s[q, _SLOT] = j
                 break
 
@@ -265,28 +291,31 @@ def mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, cstart, ctri,
                 overflow):
     """Add every mesh-part contact to force/torque (after the particle and primitive-wall sums)
     and the parts' loads to ``lacc`` (threads, parts, 6); counts contacts without a free slot
-    in ``overflow`` (they push, with zero springs)."""
+    in ``overflow`` (they push, with zero springs). Returns the largest row_overlap of the rows
+    it visited (0 if none)."""
     lacc[:] = 0.0
     switches = (rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever)
+    top = 0.0
     for i in prange(n):
         k0, k1 = cstart[i], cstart[i + 1]
         if k0 == k1:
             continue
         tid = numba.get_thread_id()
         s = scratch[tid]
-        _row_contacts(i, k0, k1, s, ctri, pos, rad, mat, ta, tab, tac, tn, tpart, tvid, pmat, pR, pt,
-                      coef, cos_smooth)
-        _assign_slots(k0, k1, s, ctri, tpart, sstart[i], sstart[i + 1], stri, shist, cos_smooth)
+        nt = _row_contacts(i, k0, k1, s, ctri, pos, rad, mat, ta, tab, tac, tn, tpart, tvid, pmat, pR, pt,
+                           coef, cos_smooth)
+        _assign_slots(i, k0, k1, nt, s, ctri, tpart, sstart[i], sstart[i + 1], stri, shist, cos_smooth, pos, rad,
+                      mat, ta, tab, tac, tn, pmat, pR, pt, coef)
         ri, mi = rad[i], mass[i]
         x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
         wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
         fx, fy, fz, tx, ty, tz, tb = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         worst = row_overlap[i]
         ncont = 0
-        for q in range(k1 - k0):
+        for q in range(nt):
             if s[q, _STATE] != _KEPT:
                 continue
-            t = ctri[k0 + q]
+            t = ctri[k0 + int(s[q, _CAND])]
             p = tpart[t]
             mw = pmat[p]
             nx, ny, nz, dist = s[q, _NX], s[q, _NY], s[q, _NZ], s[q, _DIST]
@@ -342,6 +371,8 @@ def mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, cstart, ctri,
         torque[i, 3] += tb
         row_overlap[i] = worst
         row_contacts[i] += ncont
+        top = max(top, row_overlap[i])  # read back (see kernels.forces.gather_forces)
+    return top
 
 
 @njit(cache=True)
@@ -419,17 +450,19 @@ def resize_slots(n, cstart, old_start, old_tri, old_hist, spare):
 @njit(cache=True)
 def mesh_step_forces(n, pos, vel, omega, rad, mass, mat, force, torque, mesh, coef, opts, dt_hist, row_overlap,
                      row_contacts):
-    """The mesh parts' share of one force evaluation (after the pair and primitive-wall pass)."""
+    """The mesh parts' share of one force evaluation (after the pair and primitive-wall pass);
+    returns the largest row_overlap among the particles near a part (0 if none)."""
     if mesh.tpart.shape[0] == 0:
-        return
+        return 0.0
     rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever = opts
     m = mesh
-    mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, m.cstart, m.ctri, m.sstart, m.stri, m.shist,
+    top = mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, m.cstart, m.ctri, m.sstart, m.stri, m.shist,
                 m.scratch, m.thist, m.ta, m.tab, m.tac, m.tn, m.tpart, m.tvid, m.pmat, m.pR, m.pt, m.pvel, m.pang,
                 m.paxis, m.ppoint, m.pactive, coef, dt_hist, rolling_model,
                 rolling_damping, clip_normal, coulomb_on_total, reduced_lever, m.cos_smooth, row_overlap,
                 row_contacts, m.lacc, m.overflow)
     sum_loads(m.lacc, m.pload)
+    return top
 
 
 @njit(cache=True)

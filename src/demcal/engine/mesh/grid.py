@@ -17,6 +17,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from demcal.engine.kernels.contact import jkr_break
+from demcal.engine.kernels.records import C_E_STAR, C_GAMMA
 from demcal.engine.mesh.closest import triangle_closest
 
 
@@ -90,15 +92,28 @@ def _cell_facets(p, pR, pt, x, y, z, glo, gdims, goff, h, gkey):
 
 @njit(parallel=True, cache=True)
 def _candidate_pass(n, pos, rad, skin, ta, tab, tac, tn, pR, pt, glo, gdims, goff, h, gkey, gtri,
-                    count_only, cstart, ctri, counts):
+                    count_only, cstart, ctri, counts, pos_ref, mat, pmat, coef, moving):
     for i in prange(n):
         c = 0
         base = cstart[i]
-        reach = rad[i] + skin
+        # what particle i may still move before the next neighbour rebuild, seen from here: skin/2
+        # from pos_ref, so skin/2 + |x - pos_ref| from x (<= skin)
+        dx, dy, dz = pos[i, 0] - pos_ref[i, 0], pos[i, 1] - pos_ref[i, 1], pos[i, 2] - pos_ref[i, 2]
+        free = 0.5 * skin + math.sqrt(dx * dx + dy * dy + dz * dz)
         for p in range(pR.shape[0]):
+            if moving[p]:
+                reach = rad[i] + skin
+            else:  # a resting part: the particle's own travel and the JKR range, at most the skin
+                gam = coef[mat[i], pmat[p], C_GAMMA]
+                edge = jkr_break(coef[mat[i], pmat[p], C_E_STAR], rad[i], gam) if gam > 0.0 else 0.0
+                reach = rad[i] + min(skin, free - edge)
             xb, yb, zb, a, b = _cell_facets(p, pR, pt, pos[i, 0], pos[i, 1], pos[i, 2], glo, gdims, goff, h, gkey)
             for q in range(a, b):
                 t = gtri[q]
+                # the plane is no farther than the facet: most binned facets stop here
+                hp = tn[t, 0] * (xb - ta[t, 0]) + tn[t, 1] * (yb - ta[t, 1]) + tn[t, 2] * (zb - ta[t, 2])
+                if abs(hp) >= reach:
+                    continue
                 r = triangle_closest((ta[t, 0], ta[t, 1], ta[t, 2]), (tab[t, 0], tab[t, 1], tab[t, 2]),
                                      (tac[t, 0], tac[t, 1], tac[t, 2]), (tn[t, 0], tn[t, 1], tn[t, 2]), xb, yb, zb)
                 if r[6] < reach:
@@ -108,8 +123,16 @@ def _candidate_pass(n, pos, rad, skin, ta, tab, tac, tn, pR, pt, glo, gdims, gof
         counts[i] = c
 
 
-def build_candidates(n, pos, rad, skin, ta, tab, tac, tn, pR, pt, glo, gdims, goff, h, gkey, gtri):
+def build_candidates(n, pos, rad, skin, ta, tab, tac, tn, pR, pt, glo, gdims, goff, h, gkey, gtri,
+                     pos_ref=None, mat=None, pmat=None, coef=None, moving=None):
     """Per-particle candidate facets (CSR ``cstart`` (n+1,), ``ctri`` (m,) int32, ascending per row).
+
+    A facet is a candidate of particle i if it is closer than r_i + skin (a part that moves: both
+    may travel skin/2 before a rebuild), or, on a part at rest (``moving[p] == 0``), closer than
+    r_i + min(skin, skin/2 + |x_i - pos_ref_i| + JKR range): only the particle travels, at most
+    skin/2 from ``pos_ref`` (its place at the neighbour-list build). Without ``moving`` every part
+    counts as moving. Tighter lists change no force: a facet left out cannot touch before the
+    next rebuild.
 
     >>> import numpy as np
     >>> from demcal.engine.mesh.parts import bin_parts
@@ -121,15 +144,20 @@ def build_candidates(n, pos, rad, skin, ta, tab, tac, tn, pR, pt, glo, gdims, go
     >>> s.tolist(), t.tolist()
     ([0, 1, 1], [0])
     """
+    P = pR.shape[0]
+    if moving is None:
+        moving = np.ones(P, dtype=np.int64)
+        pos_ref, mat, pmat = pos, np.zeros(n, np.int64), np.zeros(P, np.int64)
+        coef = np.zeros((1, 1, max(C_E_STAR, C_GAMMA) + 1))
     counts = np.zeros(n, dtype=np.int64)
     cstart = np.zeros(n + 1, dtype=np.int64)
     dummy = np.zeros(0, dtype=np.int32)
     _candidate_pass(n, pos, rad, skin, ta, tab, tac, tn, pR, pt, glo, gdims, goff, h, gkey, gtri, True,
-                    cstart, dummy, counts)
+                    cstart, dummy, counts, pos_ref, mat, pmat, coef, moving)
     cstart[1:] = np.cumsum(counts)
     ctri = np.empty(int(cstart[-1]), dtype=np.int32)
     _candidate_pass(n, pos, rad, skin, ta, tab, tac, tn, pR, pt, glo, gdims, goff, h, gkey, gtri, False,
-                    cstart, ctri, counts)
+                    cstart, ctri, counts, pos_ref, mat, pmat, coef, moving)
     return cstart, ctri
 
 

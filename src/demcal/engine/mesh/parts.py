@@ -93,6 +93,9 @@ class MeshParts:
         self.lacc = np.zeros((nth, P, 6))
         self.thist = np.zeros((nth, 1, contacts.HIST))
         self.scratch = np.zeros((nth, 1, contacts.SCRATCH_COLS))
+        # parts that ever had a motion (their candidate lists allow for it; set_motion, set_spin)
+        self.ever_moving = np.zeros(P, dtype=bool)
+        self.listed_moving = np.ones(P, dtype=bool)  # how the current lists treat each part
         for p in range(P):
             self.set_motion(p, ws[first[p]].motion, 0.0)
 
@@ -120,16 +123,25 @@ class MeshParts:
             self.ppoint[p] = self.pR[p] @ self.centroid[p] + self.pt[p]
         self.pstart[p], self.pend[p] = motion.start, motion.end
         self.pactive[p] = 1 if motion.start <= time < motion.end else 0
+        self.ever_moving[p] |= bool(np.any(self.pvel[p] != 0.0) or self.pang[p] != 0.0)
         v = self.world_vertices(p) - self.ppoint[p]
         a = self.paxis[p]
         self.prho[p] = float(np.sqrt(np.max(np.sum(np.cross(v, a) ** 2, axis=1)))) if len(v) else 0.0
 
     # ------------------------------------------------------------------ lists
-    def rebuild(self, n: int, pos, rad, skin: float) -> None:
-        """New candidate lists (particles and parts where they are now); histories kept."""
+    def rebuild(self, n: int, pos, rad, skin: float, pos_ref=None, mat=None, coef=None) -> None:
+        """New candidate lists (particles and parts where they are now); histories kept. With
+        ``pos_ref`` (the particles at the neighbour-list build), ``mat`` and ``coef`` the lists of
+        parts at rest are the tighter ones of grid.build_candidates."""
+        moving = None
+        self.listed_moving[:] = True
+        if pos_ref is not None:
+            self.ever_moving |= np.any(self.pvel != 0.0, axis=1) | (self.pang != 0.0)
+            self.listed_moving[:] = self.ever_moving
+            moving = self.ever_moving.astype(np.int64)
         self.cstart, self.ctri = grid.build_candidates(
             n, pos, rad, skin, self.ta, self.tab, self.tac, self.tn, self.pR, self.pt, self.glo, self.gdims,
-            self.goff, self.h, self.gkey, self.gtri)
+            self.goff, self.h, self.gkey, self.gtri, pos_ref, mat, self.pmat, coef, moving)
         if len(self.sstart) != n + 1:
             raise RuntimeError("internal error: mesh history rows do not match the particles")
         self.sstart, self.stri, self.shist = contacts.resize_slots(
@@ -138,6 +150,12 @@ class MeshParts:
         if row > self.scratch.shape[1]:
             self.scratch = np.zeros((self.scratch.shape[0], row, contacts.SCRATCH_COLS))
         self.pdisp[:] = 0.0
+
+    def lists_too_tight(self) -> bool:
+        """True when a part now has a motion but its candidate lists were built for a part at rest
+        (the host must rebuild them before the next step)."""
+        self.ever_moving |= np.any(self.pvel != 0.0, axis=1) | (self.pang != 0.0)
+        return bool(np.any(self.ever_moving & ~self.listed_moving))
 
     def keep_rows(self, keep: np.ndarray) -> None:
         """Drop the history rows of removed particles (before the next rebuild)."""
