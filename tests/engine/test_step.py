@@ -1,5 +1,5 @@
-"""The time loop (engine.kernels.step): a call of many steps fuses the end-of-step kick with the
-next kick-drift; the numbers must be those of one step per call (which never fuses)."""
+"""The time loop (engine.kernels.step): a call of many steps gives the numbers of one step per
+call, rebuilds and guard stops included (the loop returns early for both and the host resumes)."""
 
 import numpy as np
 
@@ -35,14 +35,14 @@ def test_many_steps_per_call_equal_one_step_per_call():
     for _ in range(600):
         b.run(steps=1)
     assert a.step_count == b.step_count == 600
-    assert a.rebuild_count == b.rebuild_count and a.rebuild_count > 1  # rebuilds inside fused chunks too
+    assert a.rebuild_count == b.rebuild_count and a.rebuild_count > 1  # rebuilds inside long calls too
     for x, y in zip(_arrays(a), _arrays(b), strict=True):
         assert np.array_equal(x, y)
 
 
 def test_particle_removed_at_the_same_step_with_fused_steps():
-    """A particle leaving the domain is removed at the end of the same step (the fused pass never
-    runs where the guard would stop), so the runs stay identical afterwards."""
+    """A particle leaving the domain is removed at the end of the same step whether the step was
+    one call or inside a long one, so the runs stay identical afterwards."""
     dom = ((-0.02, -0.02, -0.001), (0.02, 0.02, 0.012))
     a = dc.Simulation(_bed(dom, rng_seed=3, throw=True), threads=1, on_lost="remove")
     b = dc.Simulation(_bed(dom, rng_seed=3, throw=True), threads=1, on_lost="remove")

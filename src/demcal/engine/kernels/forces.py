@@ -275,11 +275,9 @@ def gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity,
     """Sum pair forces onto particles, add wall contacts and gravity (one iteration per particle).
 
     Only the walls a particle can reach before the next rebuild (wc_start, wc: CSR rows of
-    kernels.walls.wall_candidates) are visited, in increasing order as the CUDA path visits all.
-    Returns the largest row_overlap (the step's guard reads it before the kick)."""
+    kernels.walls.wall_candidates) are visited, in increasing order as the CUDA path visits all."""
     switches = (rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever)
     wh = whist.reshape((whist.shape[0] * whist.shape[1], whist.shape[2]))
-    worst = 0.0
     for i in prange(n):
         acc = _pair_sums_inline(i, mass, gravity, nbr_start, rev_start, rev_k, pf, pti, ptj, row_overlap,
                                 row_contacts)
@@ -290,5 +288,4 @@ def gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity,
         force[i, 0], force[i, 1], force[i, 2] = acc[0], acc[1], acc[2]
         torque[i, 0], torque[i, 1], torque[i, 2], torque[i, 3] = acc[3], acc[4], acc[5], acc[6]
         row_overlap[i], row_contacts[i] = acc[7], acc[8]
-        worst = max(worst, row_overlap[i])  # read back: a reduction on acc trips numba (cycle)
-    return worst
+

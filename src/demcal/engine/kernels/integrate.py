@@ -78,51 +78,14 @@ def kick(n, vel, omega, force, torque, inv_mass, inv_inertia, dt, bad):
 
 
 @njit(parallel=True, cache=True)
-def kick_drift_screened(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, pos_ref, disp2, lo, hi):
-    """``kick_drift`` that also returns the largest squared displacement since the list build and
-    counts the particles whose new position is NaN or outside [lo, hi]: (largest, count) — what
-    ``kick_checked`` would flag for positions, known before the forces so that ``kick_kick_drift``
-    may run instead of it."""
+def kick_drift_max(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, pos_ref, disp2):
+    """``kick_drift`` that also returns the largest squared displacement since the list build."""
     worst = 0.0
-    outside = 0
     for i in prange(n):
         d2 = _kick_drift_row_inline(i, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, pos_ref)
         disp2[i] = d2
         worst = max(worst, d2)
-        f = 0
-        for c in range(3):
-            p = pos[i, c]
-            if not (lo[c] <= p <= hi[c]):  # also true for NaN
-                f = 1
-        outside += f
-    return worst, outside
-
-
-@njit(parallel=True, cache=True)
-def kick_kick_drift(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, pos_ref, disp2, bad, lo, hi):
-    """The second half of one step and the first half of the next in one pass (one parallel
-    region and one sweep of the arrays less per step): per particle exactly ``kick`` then
-    ``kick_drift`` with the same forces, so the numbers are those of the two passes. Returns
-    (particles with a non-finite velocity after the kick, largest squared displacement, number
-    of new positions NaN or outside [lo, hi]). The caller runs it only where ``kick_checked``
-    would not stop (positions inside, overlap below the limit: known before the kick)."""
-    nbad = 0
-    worst = 0.0
-    outside = 0
-    for i in prange(n):
-        ok = _kick_row_inline(i, vel, omega, force, torque, inv_mass, inv_inertia, dt)
-        bad[i] = 0 if ok else 1
-        nbad += 0 if ok else 1
-        d2 = _kick_drift_row_inline(i, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, pos_ref)
-        disp2[i] = d2
-        worst = max(worst, d2)
-        f = 0
-        for c in range(3):
-            p = pos[i, c]
-            if not (lo[c] <= p <= hi[c]):
-                f = 1
-        outside += f
-    return nbad, worst, outside
+    return worst
 
 
 @njit(parallel=True, cache=True)

@@ -16,7 +16,7 @@ from numba import njit
 
 from demcal.engine.kernels.bodies import body_kick, body_kick_drift
 from demcal.engine.kernels.forces import gather_forces, pair_forces
-from demcal.engine.kernels.integrate import check_state, kick_checked, kick_drift_screened, kick_kick_drift
+from demcal.engine.kernels.integrate import check_state, kick_checked, kick_drift_max
 from demcal.engine.kernels.records import STATUS_OK, STATUS_REBUILD
 from demcal.engine.kernels.walls import move_walls
 from demcal.engine.mesh.contacts import MESH_REBUILD, MESH_SLOTS, mesh_overflow, mesh_step_forces, move_mesh
@@ -32,14 +32,13 @@ def _forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nb, wall
     pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, rolling_model,
                 rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap,
                 row_contacts)
-    worst = gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nbr_start, rev_start,
+    gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nbr_start, rev_start,
                        rev_k, pf, pti, ptj, wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang,
                        waxis, wpoint, wactive, whist, wc_start, wc, coef, dt_hist,
                        rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever,
                        row_overlap, row_contacts)
-    top = mesh_step_forces(n, pos, vel, omega, rad, mass, mat, force, torque, mesh, coef, opts, dt_hist,
-                           row_overlap, row_contacts)
-    return max(worst, top)  # the largest row_overlap (the mesh pass only raises rows)
+    mesh_step_forces(n, pos, vel, omega, rad, mass, mat, force, torque, mesh, coef, opts, dt_hist, row_overlap,
+                     row_contacts)
 
 
 @njit(cache=True)
@@ -61,20 +60,9 @@ def advance(nsteps, pending, t, dt, n, pos, vel, omega, rad, mass, inv_mass, inv
     n_bodies = bmass.shape[0]
     half_skin2 = 0.25 * skin * skin
     done = 0
-    # Without clumps, the kick that ends a step and the kick-drift that starts the next run as one
-    # pass (kick_kick_drift) whenever the step's guard cannot stop there: positions inside the
-    # domain (screened in the drift), overlap below the limit and no mesh slot overflow (known
-    # after the forces). The last step of a call, and every step that might stop, ends with
-    # kick_checked as before, so a call always returns a whole step and the numbers are the same.
-    carried = False  # this step's kick-drift was done by the previous step's fused pass
-    worst = 0.0
-    outside = 1  # unknown: no fused pass before the drift has screened the positions
     while done < nsteps:
         if not pending:
-            if not carried:
-                worst, outside = kick_drift_screened(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt,
-                                                     pos_ref, disp2, lo, hi)
-            carried = False
+            worst = kick_drift_max(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, pos_ref, disp2)
             if n_bodies:
                 body_kick_drift(n_bodies, bpos, bvel, bq, bL, bomega, bmass, binertia, bstart, bmembers, boffset,
                                 pos, vel, omega, force, torque, mass, gravity, dt, pos_ref, disp2)
@@ -89,22 +77,10 @@ def advance(nsteps, pending, t, dt, n, pos, vel, omega, rad, mass, inv_mass, inv
                 return done, t, STATUS_REBUILD, -1, 0.0
             if mesh_moved > 0.5 * skin:
                 return done, t, MESH_REBUILD, -1, 0.0
-        else:
-            outside = 1
         pending = False
         overflow = mesh_overflow(mesh)
-        top = _forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nb, walls, coef, opts, dt,
-                      row_overlap, row_contacts, mesh)
-        if (n_bodies == 0 and done + 1 < nsteps and outside == 0 and not top > max_overlap
-                and mesh_overflow(mesh) == overflow):
-            nbad, worst, outside = kick_kick_drift(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt,
-                                                   pos_ref, disp2, bad, lo, hi)
-            carried = True
-            done += 1
-            if nbad:  # a velocity became non-finite: the run stops (its arrays hold NaN already)
-                status, idx, val = check_state(n, pos, bad, row_overlap, max_overlap, lo, hi)
-                return done, t, status, idx, val
-            continue
+        _forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nb, walls, coef, opts, dt,
+                row_overlap, row_contacts, mesh)
         flagged, worst_overlap = kick_checked(n, pos, vel, omega, force, torque, inv_mass, inv_inertia, dt, bad,
                                               row_overlap, lo, hi)
         if n_bodies:

@@ -291,11 +291,9 @@ def mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, cstart, ctri,
                 overflow):
     """Add every mesh-part contact to force/torque (after the particle and primitive-wall sums)
     and the parts' loads to ``lacc`` (threads, parts, 6); counts contacts without a free slot
-    in ``overflow`` (they push, with zero springs). Returns the largest row_overlap of the rows
-    it visited (0 if none)."""
+    in ``overflow`` (they push, with zero springs)."""
     lacc[:] = 0.0
     switches = (rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever)
-    top = 0.0
     for i in prange(n):
         k0, k1 = cstart[i], cstart[i + 1]
         if k0 == k1:
@@ -371,8 +369,6 @@ def mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, cstart, ctri,
         torque[i, 3] += tb
         row_overlap[i] = worst
         row_contacts[i] += ncont
-        top = max(top, row_overlap[i])  # read back (see kernels.forces.gather_forces)
-    return top
 
 
 @njit(cache=True)
@@ -450,19 +446,17 @@ def resize_slots(n, cstart, old_start, old_tri, old_hist, spare):
 @njit(cache=True)
 def mesh_step_forces(n, pos, vel, omega, rad, mass, mat, force, torque, mesh, coef, opts, dt_hist, row_overlap,
                      row_contacts):
-    """The mesh parts' share of one force evaluation (after the pair and primitive-wall pass);
-    returns the largest row_overlap among the particles near a part (0 if none)."""
+    """The mesh parts' share of one force evaluation (after the pair and primitive-wall pass)."""
     if mesh.tpart.shape[0] == 0:
-        return 0.0
+        return
     rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever = opts
     m = mesh
-    top = mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, m.cstart, m.ctri, m.sstart, m.stri, m.shist,
+    mesh_forces(n, pos, vel, omega, rad, mass, mat, force, torque, m.cstart, m.ctri, m.sstart, m.stri, m.shist,
                 m.scratch, m.thist, m.ta, m.tab, m.tac, m.tn, m.tpart, m.tvid, m.pmat, m.pR, m.pt, m.pvel, m.pang,
                 m.paxis, m.ppoint, m.pactive, coef, dt_hist, rolling_model,
                 rolling_damping, clip_normal, coulomb_on_total, reduced_lever, m.cos_smooth, row_overlap,
                 row_contacts, m.lacc, m.overflow)
     sum_loads(m.lacc, m.pload)
-    return top
 
 
 @njit(cache=True)
