@@ -156,3 +156,21 @@ def test_wall_candidates_keep_near_static_and_all_moving_walls():
                                   np.array([0, 1], np.int64), coef, 0.2e-3, whist)
     assert list(start) == [0, 2, 3] and list(cand) == [0, 1, 1]  # far particle: only the moving wall
     assert (whist[1, 0] == 0.0).all() and (whist[0] == 1.0).all() and (whist[1, 1] == 1.0).all()
+
+
+def test_simulation_lists_a_resting_wall_within_half_the_skin_and_still_meets_it():
+    """From its list-build position a sphere travels at most skin/2 before the next rebuild, so a
+    resting floor 0.75 skin below it is not a candidate; falling, it still lands on the floor
+    (the rebuild after skin/2 lists it) and comes to rest on it."""
+    ball, wall = _mats()
+    s = dc.Scene()
+    s.interaction(ball, wall, restitution=0.3, static_friction=0.5)
+    s.add_plane((0, 0, 0), (0, 0, 1), wall)
+    s.add_spheres([[0.0, 0.0, 1e-3 + 0.75 * 0.2e-3]], [1e-3], material=ball)
+    sim = dc.Simulation(s, skin=0.2e-3, threads=1)
+    assert list(sim._wc_start) == [0, 0]
+    sim.run(duration=0.05)
+    assert list(sim._wc_start) == [0, 1] and sim.rebuild_count >= 2
+    weight = 1100.0 * 4 / 3 * math.pi * 1e-9 * 9.81
+    assert sim.state().forces[0, 2] == pytest.approx(0.0, abs=0.05 * weight)  # resting: the floor carries it
+    assert 0.0 < 1e-3 - sim.state().positions[0, 2] < 0.01e-3

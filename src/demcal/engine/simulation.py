@@ -412,9 +412,11 @@ class Simulation:
         from demcal.engine.kernels.walls import wall_candidates
 
         moving = (np.any(self._wvel != 0.0, axis=1) | (self._wang != 0.0)).astype(np.int64)
+        # from pos_ref a particle travels at most skin/2 before the next rebuild: a resting wall
+        # farther than that (plus the JKR range) cannot be touched
         self._wc_start, self._wc = wall_candidates(self._n, self._pos_ref, self._rad, self._mat, self._wkind,
                                                    self._worigin, self._we1, self._we2, self._we3, self._wparams,
-                                                   self._wmat, moving, self._coef, self.skin, self._whist)
+                                                   self._wmat, moving, self._coef, 0.5 * self.skin, self._whist)
 
     def _rebuild_mesh(self) -> None:
         if self._mesh.nparts:

@@ -130,8 +130,9 @@ def wall_candidates(n, pos, rad, mat, kind, origin, e1, e2, e3, params, wmat, mo
     wall) pair is zeroed (it cannot be in contact, so the per-step pass would zero it too).
 
     A static wall is a candidate while its gap (distance - radius) is below ``reach`` (the
-    skin: a particle moves less than skin/2 before a rebuild, and distance is 1-Lipschitz) plus
-    the JKR reach; a wall with any motion (``moving``) is a candidate of every particle."""
+    engine passes skin/2: from ``pos`` = the list-build positions a particle moves at most
+    skin/2 before a rebuild, and distance is 1-Lipschitz) plus the JKR reach; a wall with any
+    motion (``moving``) is a candidate of every particle."""
     nw = kind.shape[0]
     counts = np.zeros(n, dtype=np.int64)
     flag = np.zeros((n, nw), dtype=np.bool_)
