@@ -166,7 +166,7 @@ def contact_lines(stiffness_factor, mu_s, mu_r_pp, mu_r_pw, *, mur_pp_factor=2.0
     return pair, wall
 
 
-def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = False) -> str:
+def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = False, inner_ring: bool = True) -> str:
     """LAMMPS regions and wall fixes of demcal's tube, lifted by the equal-style variable zlift.
 
     demcal's tube is three walls, each contact found by its own closest point: the inner and
@@ -178,6 +178,9 @@ def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = Fa
     (faces and the outer ring) plus a 1 nm open cylinder at ri for its inner ring. Residual,
     stated: that ring also touches a grain under the rim within one radius of the inner edge,
     where demcal's annulus gives the face only (``probe``: "under rim near inner edge").
+    ``inner_ring=False`` (code ``lammps_noring``, a diagnostic) leaves that ring region out: then
+    the grain under the rim matches demcal, and a grain at the inner corner gets one ring (the
+    inner shell's) where demcal's gets two; the pile angle's change bounds what the residual does.
     ``old=True`` writes the first deck's tube, one solid annulus as an intersection: LAMMPS's
     compound regions report contacts with the faces of their parts only, so a grain touching
     only the bottom inner edge feels nothing there and slips under the rim (the first cross-code
@@ -198,13 +201,13 @@ def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = Fa
         f"region rim_slab cylinder z 0 0 {ro:.10g} 0.0 {eps:.3g} side in {mv}",
         f"region rim_hole cylinder z 0 0 {ri:.10g} -1.0 1.0 side out {mv}",
         "region rim intersect 2 rim_slab rim_hole side out units box",
-        f"fix rim all wall/gran/region {wall} region rim",
-        f"region rim_ring cylinder z 0 0 {ri:.10g} 0.0 {eps:.3g} side in open 1 open 2 {mv}",
-        f"fix rim_ring all wall/gran/region {wall} region rim_ring"]) + "\n"
+        f"fix rim all wall/gran/region {wall} region rim"]
+        + ([f"region rim_ring cylinder z 0 0 {ri:.10g} 0.0 {eps:.3g} side in open 1 open 2 {mv}",
+            f"fix rim_ring all wall/gran/region {wall} region rim_ring"] if inner_ring else [])) + "\n"
 
 
 def lammps_deck(out: Path, p: lc.LiftedCylinder, mu_s, mu_r_pp, mu_r_pw, *, seed=0, stiffness_factor=0.1,
-                mur_pp_factor=2.0) -> dict:
+                mur_pp_factor=2.0, inner_ring=True) -> dict:
     """Write ``data.pile`` and ``in.pile.lmp`` into ``out``; returns the deck's numbers."""
     out.mkdir(parents=True, exist_ok=True)
     pos, rad, dt = demcal_start(p, mu_s, mu_r_pp, mu_r_pw, seed, stiffness_factor)
@@ -243,7 +246,7 @@ fix          floor all wall/gran {wall} zplane 0.0 NULL
 # the tube (see bench_pile_protocol.tube_lines): inner and outer shell with their end rings,
 # and the bottom annulus, lifted by v_zlift
 variable     zlift equal 0.0
-{tube_lines(ri, ro, p.tube_height, wall)}fix          integ all nve/sphere
+{tube_lines(ri, ro, p.tube_height, wall, inner_ring=inner_ring)}fix          integ all nve/sphere
 fix          grav all gravity 9.81 vector 0.0 0.0 -1.0
 compute      ket all ke
 compute      ker all erotate/sphere
@@ -326,17 +329,19 @@ def measure(pos, rad) -> dict:
     return out
 
 
-def run_lammps_deck(out: Path, p, mu_s, mu_r_pp, mu_r_pw, *, seed, stiffness_factor, timeout=7200) -> dict:
+def run_lammps_deck(out: Path, p, mu_s, mu_r_pp, mu_r_pw, *, seed, stiffness_factor, timeout=7200,
+                    inner_ring=True) -> dict:
     import lammps_runner as lr
 
-    info = lammps_deck(out, p, mu_s, mu_r_pp, mu_r_pw, seed=seed, stiffness_factor=stiffness_factor)
+    info = lammps_deck(out, p, mu_s, mu_r_pp, mu_r_pw, seed=seed, stiffness_factor=stiffness_factor,
+                       inner_ring=inner_ring)
     lmp = _lmp()
     wall = lr.run_lammps(lmp, 1, out / "in.pile.lmp", out / "log.lammps", timeout)
     log = (out / "log.lammps").read_text()
     pos, rad = read_dump(out / "final.dump")
     marks = [ln for ln in log.splitlines() if ln.startswith("DECK")]
-    return dict(code="lammps", wall_s=round(wall, 1), lost=info["n"] - len(rad), marks=marks,
-                mur_pp_lammps=info["mur_pp_lammps"], dt=info["dt"], **measure(pos, rad))
+    return dict(code="lammps" if inner_ring else "lammps_noring", wall_s=round(wall, 1), lost=info["n"] - len(rad),
+                marks=marks, mur_pp_lammps=info["mur_pp_lammps"], dt=info["dt"], **measure(pos, rad))
 
 
 def demcal_pairs(model: str, mu_s, mu_r_pp, mu_r_pw, d_mean=1.96e-3) -> tuple[str, dict, dict]:
@@ -414,7 +419,7 @@ def bench_probe(a) -> None:
     res = {"demcal": np.linalg.norm(sim.state().forces, axis=1)}
     pair, wall = contact_lines(a.stiffness_factor, 0.35, 0.0155, 0.0155)
     lmp = _lmp()
-    for variant in ("deck", "old"):
+    for variant in ("deck", "noring", "old"):
         out = Path(a.work) / f"probe_{variant}"
         out.mkdir(parents=True, exist_ok=True)
         with open(out / "data.probe", "w") as fh:
@@ -427,7 +432,8 @@ def bench_probe(a) -> None:
             "units si\natom_style sphere\natom_modify map array\nboundary f f f\ncomm_modify vel yes\n"
             "read_data data.probe\nneighbor 0.2e-3 bin\ntimestep 1e-7\npair_style granular\n"
             f"pair_coeff * * {pair}\nfix floor all wall/gran {wall} zplane 0.0 NULL\nvariable zlift equal {zb}\n"
-            f"{tube_lines(ri, ro, p.tube_height, wall, old=variant == 'old')}fix integ all nve/sphere\nrun 1\n"
+            f"{tube_lines(ri, ro, p.tube_height, wall, old=variant == 'old', inner_ring=variant != 'noring')}"
+            "fix integ all nve/sphere\nrun 1\n"
             "write_dump all custom f.dump id fx fy fz\n")
         lr.run_lammps(lmp, 1, out / "in.probe.lmp", out / "log.lammps", 120)
         f, _ = read_dump(out / "f.dump", cols=(1, 4))
@@ -447,6 +453,11 @@ def _few_start(case: str, rng_seed: int = 0) -> tuple[np.ndarray, np.ndarray, np
         return np.array([[0.0, 0.0, r]]), np.array([r]), np.array([[0.1, 0.0, 0.0]]), np.zeros((1, 3))
     if case == "bounce":  # one sphere hits the plate at 0.5 m/s: normal restitution at the wall
         return np.array([[0.0, 0.0, r + 1e-5]]), np.array([r]), np.array([[0.0, 0.0, -0.5]]), np.zeros((1, 3))
+    if case == "spin":  # a sphere rolling at 0.1 m/s without slip (w = v/R) lands on the plate at 0.5 m/s: the
+        # rolling cap acts while the normal damping force is large, where the codes' caps differ (LAMMPS caps
+        # with |F_n| incl. damping, demcal's rolling models with the elastic F_n)
+        vel, om = np.array([[0.1, 0.0, -0.5]]), np.array([[0.0, 0.1 / r, 0.0]])
+        return np.array([[0.0, 0.0, r + 1e-5]]), np.array([r]), vel, om
     if case == "pair":  # two spheres collide head-on at 0.5 m/s each, above the plate: pair restitution
         pos = np.array([[-r - 1e-5, 0.0, 0.01], [r + 1e-5, 0.0, 0.01]])
         return pos, np.full(2, r), np.array([[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]]), np.zeros((2, 3))
@@ -477,7 +488,7 @@ def _few_start(case: str, rng_seed: int = 0) -> tuple[np.ndarray, np.ndarray, np
 
 
 def bad_case(case):
-    return ValueError(f"few-sphere case {case!r}: expected bounce, pair, roll, tetra or heap")
+    return ValueError(f"few-sphere case {case!r}: expected bounce, spin, pair, roll, tetra or heap")
 
 
 def _few_demcal(case, model, duration, sf, mu_s, mu_r_pp, mu_r_pw):
@@ -558,6 +569,11 @@ def bench_few(a) -> None:
                 row["restitution_demcal"] = round(float(abs(v_d[0, 2 if case == "bounce" else 0])) / 0.5, 4)
                 row["restitution_lammps"] = round(float(abs(v_l[0, 2 if case == "bounce" else 0])) / 0.5, 4)
                 row["restitution_set"] = E_AL if case == "bounce" else E_PP
+            if case == "spin":
+                for code, v, w in (("demcal", v_d, w_d), ("lammps", v_l, w_l)):
+                    row.update({f"vx_{code}_mm_s": round(1e3 * float(v[0, 0]), 4),
+                                f"vz_{code}_mm_s": round(1e3 * float(v[0, 2]), 4),
+                                f"wy_{code}_rad_s": round(float(w[0, 1]), 4)})
             if case == "roll":
                 v0 = 0.1
                 row["analytic_stop_mm"] = round(1e3 * _roll_stop(v0, MU_AL, mu_r_pw), 3)
@@ -581,10 +597,11 @@ def bench_crosscode(a) -> None:
             for code in codes:
                 head = dict(run=run, lift=v, count=a.count, stiffness_factor=a.stiffness_factor, seed=a.seed,
                             mu_s=mu_s, mu_r_pp=mu_r_pp, mu_r_pw=mu_r_pw)
-                if code == "lammps":
-                    out = Path(a.work) / f"r{run}_v{v:g}_n{a.count}_s{a.seed}"
+                if code in ("lammps", "lammps_noring"):
+                    tag = "" if code == "lammps" else "_noring"
+                    out = Path(a.work) / f"r{run}_v{v:g}_n{a.count}_s{a.seed}{tag}"
                     res = run_lammps_deck(out, p, mu_s, mu_r_pp, mu_r_pw, seed=a.seed,
-                                          stiffness_factor=a.stiffness_factor)
+                                          stiffness_factor=a.stiffness_factor, inner_ring=code == "lammps")
                 else:
                     res = run_demcal_deck(p, mu_s, mu_r_pp, mu_r_pw, model=code, seed=a.seed,
                                           stiffness_factor=a.stiffness_factor)
@@ -628,14 +645,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("what", choices=["zhou", "crosscode", "size", "deck", "probe", "few"])
     ap.add_argument("--codes", default="lammps,standard_limited",
-                    help="lammps | standard | standard_limited | epsd | epsd_k (epsd with LAMMPS's k_roll, gamma_roll)")
+                    help="lammps | lammps_noring (deck without the annulus's inner-ring region, a diagnostic) | "
+                    "standard | standard_limited | epsd | epsd_k (epsd with LAMMPS's k_roll, gamma_roll)")
     ap.add_argument("--points", default="25", help="Table 6 runs (25 = the centre point)")
     ap.add_argument("--lift-speed", default="0.01", help="m/s; comma-separated for several")
     ap.add_argument("--count", type=int, default=2000)
     ap.add_argument("--tube-height", type=float, default=0.10, help="m")
     ap.add_argument("--stiffness-factor", type=float, default=0.01, help="particle E x this in both codes")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--cases", default="bounce,pair,roll,tetra,heap", help="few: bounce | pair | roll | tetra | heap")
+    ap.add_argument("--cases", default="bounce,pair,roll,tetra,heap",
+                    help="few: bounce | spin | pair | roll | tetra | heap")
     ap.add_argument("--duration", type=float, default=1.0, help="few: simulated time (s)")
     ap.add_argument("--masses", default="1,3,10", help="size: funnel charges in g")
     ap.add_argument("--work", default="bench_pile_work", help="LAMMPS decks, logs and dumps go here")
