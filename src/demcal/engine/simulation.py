@@ -57,12 +57,17 @@ class ContactOptions:
         (open-code consensus, default) or on the elastic Hertz force only.
     reduced_lever_arm: lever arm R - delta/2 (default) or R.
     rolling_damping: EPSD viscous damping ratio eta_r (Ai et al. used 0.3).
+    rolling_on_total: the rolling limit (type A torque or budget mu_r F_n r_c, epsd cap
+        mu_r R* F_n) on the total normal force |F_n| incl. damping, as LAMMPS GRANULAR caps
+        its rolling and twisting (``Fncrit = |F_ntot|``); default off: the elastic (repulsive)
+        force, as EDEM. For cross-code comparisons (benchmarks/bench_pile_protocol.py).
     """
 
     clip_normal_force: bool = False
     coulomb_on_total: bool = True
     reduced_lever_arm: bool = True
     rolling_damping: float = 0.3
+    rolling_on_total: bool = False
 
 
 class Simulation:
@@ -122,7 +127,8 @@ class Simulation:
         self._coef = stacked(self._tables)  # what the kernels read: coef[a, b, column]
         self._opts = records.ContactSwitches(ROLLING_MODELS[rolling_model], float(self.contact.rolling_damping),
                                              bool(self.contact.clip_normal_force),
-                                             bool(self.contact.coulomb_on_total),
+                                             int(bool(self.contact.coulomb_on_total))
+                                             | (2 if self.contact.rolling_on_total else 0),
                                              bool(self.contact.reduced_lever_arm))
         self._gravity = scene.gravity.astype(np.float64).copy()
 

@@ -116,7 +116,8 @@ def contact(delta, n, rci, rcj, vr, wi, wj, r_star, m_star, i_roll, coef, ma, mb
     n: unit normal (3-tuple); vr: relative contact-point velocity; wi, wj: angular velocities;
     coef[ma, mb, :]: the pair's coefficients (contact.tables.stacked; columns records.C_*);
     switches: (rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever)
-    (records.ContactSwitches order). hist[k, 0:3] tangential displacement, hist[k, 3:6] the
+    (records.ContactSwitches order; coulomb_on_total bit 0: the Coulomb limit on |F_n| incl.
+    damping, bit 1: the rolling limit too, as LAMMPS). hist[k, 0:3] tangential displacement, hist[k, 3:6] the
     EPSD spring moment. With surface energy gamma > 0 friction and rolling resistance scale
     with the repulsive part of the JKR force (EDEM). Returns (fx, fy, fz, tix, tiy, tiz, tjx,
     tjy, tjz, f_repulsive, budget_i, budget_j).
@@ -132,7 +133,7 @@ def contact(delta, n, rci, rcj, vr, wi, wj, r_star, m_star, i_roll, coef, ma, mb
     if gamma > 0.0:
         f_lim = mu_s * f_rep  # EDEM: "the positive repulsive part of the JKR normal force"
     else:
-        f_lim = mu_s * (abs(fn) if coulomb_on_total else fn_el)
+        f_lim = mu_s * (abs(fn) if coulomb_on_total & 1 else fn_el)
     ftx, fty, ftz = tangential_force(hist, k, n, vt, a, G_star, beta, m_star, f_lim, dt_hist)
     # torque of the tangential force: T_i = -r_ci n x F_t, T_j = -r_cj n x F_t
     cx = ny * ftz - nz * fty
@@ -140,7 +141,8 @@ def contact(delta, n, rci, rcj, vr, wi, wj, r_star, m_star, i_roll, coef, ma, mb
     cz = nx * fty - ny * ftx
     ti = (-rci * cx, -rci * cy, -rci * cz)
     tj = (-rcj * cx, -rcj * cy, -rcj * cz)
+    f_roll = abs(fn) if (coulomb_on_total & 2) and gamma <= 0.0 else f_rep  # ContactOptions.rolling_on_total
     ti, tj, bud_i, bud_j = rolling(rolling_model, hist, k, dt_hist, n, wi, wj, rci, rcj, r_star, i_roll, coef, ma,
-                                   mb, a, mu_r, f_rep, rolling_damping, wall, ti, tj)
+                                   mb, a, mu_r, f_roll, rolling_damping, wall, ti, tj)
     return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, ti[0], ti[1], ti[2], tj[0], tj[1], tj[2], f_rep,
             bud_i, bud_j)

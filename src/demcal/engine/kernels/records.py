@@ -44,7 +44,7 @@ class ContactSwitches(NamedTuple):
     rolling_model: int
     rolling_damping: float
     clip_normal: bool
-    coulomb_on_total: bool
+    coulomb_on_total: int  # bit 0: Coulomb limit on |F_n| total; bit 1: rolling limit on |F_n| total
     reduced_lever: bool
 
 
