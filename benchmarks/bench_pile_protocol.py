@@ -49,6 +49,7 @@ sys.path.insert(0, str(HERE))
 
 import demcal as dc  # noqa: E402
 from demcal.core.errors import MeasurementError  # noqa: E402
+from demcal.engine.simulation import ContactOptions  # noqa: E402
 from demcal.experiments import _common as common  # noqa: E402
 from demcal.experiments import funnel  # noqa: E402
 from demcal.experiments import lifted_cylinder as lc  # noqa: E402
@@ -353,7 +354,7 @@ def demcal_pairs(model: str, mu_s, mu_r_pp, mu_r_pw, d_mean=1.96e-3) -> tuple[st
     as ``standard_limited`` at mu_r,pp, R_i ~ 2 R*); at the wall R* = R_i and mu_r,pw is kept."""
     pp = dict(restitution=E_PP, static_friction=mu_s, rolling_friction=mu_r_pp)
     pw = dict(restitution=E_AL, static_friction=MU_AL, rolling_friction=mu_r_pw)
-    if model != "epsd_k":
+    if model not in ("epsd_k", "epsd_kt"):
         return model, pp, pw
     g_pp, g_pw = rolling_gammas(d_mean)
     pp.update(rolling_friction=2.0 * mu_r_pp, rolling_stiffness=K_ROLL, rolling_damping_coefficient=g_pp)
@@ -361,12 +362,19 @@ def demcal_pairs(model: str, mu_s, mu_r_pp, mu_r_pw, d_mean=1.96e-3) -> tuple[st
     return "epsd", pp, pw
 
 
+def demcal_contact(model: str) -> ContactOptions:
+    """``epsd_kt`` = ``epsd_k`` with the rolling cap on |F_n| incl. damping, as LAMMPS's Fncrit
+    (ContactOptions.rolling_on_total; ``few --cases spin`` with reduced_lever_arm off as well
+    reproduces LAMMPS's landing to 1e-4 mm/s); every other code: the engine's defaults."""
+    return ContactOptions(rolling_on_total=model == "epsd_kt")
+
+
 def run_demcal_deck(p, mu_s, mu_r_pp, mu_r_pw, *, model, seed, stiffness_factor) -> dict:
     t = time.perf_counter()
     engine_model, pp, pw = demcal_pairs(model, mu_s, mu_r_pp, mu_r_pw, p.mean_diameter)
     r = lc.run(SEED, AL, particle_particle=pp, particle_wall=pw,
                params=p, profile=common.Profile("deck", stiffness_factor=stiffness_factor),
-               rolling_model=engine_model, seed=seed, threads=1)
+               rolling_model=engine_model, seed=seed, threads=1, contact=demcal_contact(model))
     d = r.details
     res = dict(code=f"demcal/{model}", wall_s=round(time.perf_counter() - t, 1), lost=d.get("particles_lost"),
                marks=[f"settled t {d['settle_time_s']:.4f} column_top {d['column_height_m']:.5e}",
@@ -500,7 +508,7 @@ def _few_demcal(case, model, duration, sf, mu_s, mu_r_pp, mu_r_pw):
     sc.interaction(seedm, AL, **pw)
     sc.add_plane(point=(0, 0, 0), normal=(0, 0, 1), material=AL)
     sc.add_spheres(pos, rad, material=seedm, velocities=vel, angular_velocities=om)
-    sim = dc.Simulation(sc, rolling_model=engine_model, threads=1, on_lost="remove")
+    sim = dc.Simulation(sc, rolling_model=engine_model, threads=1, on_lost="remove", contact=demcal_contact(model))
     sim.run(duration=duration)
     st = sim.state()
     return st.positions, st.velocities, st.angular_velocities, sim.time_step
@@ -646,7 +654,8 @@ def main():
     ap.add_argument("what", choices=["zhou", "crosscode", "size", "deck", "probe", "few"])
     ap.add_argument("--codes", default="lammps,standard_limited",
                     help="lammps | lammps_noring (deck without the annulus's inner-ring region, a diagnostic) | "
-                    "standard | standard_limited | epsd | epsd_k (epsd with LAMMPS's k_roll, gamma_roll)")
+                    "standard | standard_limited | epsd | epsd_k (epsd with LAMMPS's k_roll, gamma_roll) | epsd_kt "
+                    "(epsd_k with the rolling cap on |F_n| incl. damping, as LAMMPS)")
     ap.add_argument("--points", default="25", help="Table 6 runs (25 = the centre point)")
     ap.add_argument("--lift-speed", default="0.01", help="m/s; comma-separated for several")
     ap.add_argument("--count", type=int, default=2000)

@@ -202,7 +202,7 @@ def lattice_fill(radii: np.ndarray, tube_radius: float, rng: np.random.Generator
 
 
 def _one(particle, wall, *, particle_particle, particle_wall, params, profile, rolling_model,
-         seed, threads, output_dir, vtk, time_step_fraction, template=None) -> Result:
+         seed, threads, output_dir, vtk, time_step_fraction, template=None, contact=None) -> Result:
     import demcal as dc
     from demcal.geometry.motion import Motion
 
@@ -219,7 +219,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
             f"{p.tube_height * 1e3:.0f} mm) or fewer particles")
     scene, tube, _ = _build(p, particle, wall, pp, pw, seed, prof, template)
     sim = dc.Simulation(scene, rolling_model=rolling_model, on_lost="remove", threads=threads,
-                        time_step_fraction=time_step_fraction)
+                        time_step_fraction=time_step_fraction, contact=contact)
     watch, flags, details = Stopwatch(), [], {}
 
     # 1) fill and settle
@@ -308,7 +308,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
 def run(particle, wall, *, particle_particle, particle_wall, params: LiftedCylinder | None = None,
         profile="full", rolling_model: str = "standard", seed: int = 0, replicates: int = 1,
         threads: int | None = None, output_dir: str | None = None, vtk: bool = False,
-        time_step_fraction: float = 0.2, template=None) -> Result:
+        time_step_fraction: float = 0.2, template=None, contact=None) -> Result:
     """Run the lifted-cylinder test (``template``: a :class:`~demcal.particles.shapes.ClumpTemplate`
     fills the tube with ``count`` multi-sphere particles instead of spheres); responses
     ``angle_deg`` (particle profiles, mean +- SD over flanks), ``angle_silhouette_deg``
@@ -319,6 +319,7 @@ def run(particle, wall, *, particle_particle, particle_wall, params: LiftedCylin
     (particle stiffness x0.1) or a :class:`~demcal.experiments.Profile`. replicates: n seeds
     ``seed .. seed+n-1``, mean and SD of each response (the pure error of a design).
     output_dir: side-view picture (and a .vtp file with ``vtk=True``) go there.
+    contact: :class:`demcal.engine.simulation.ContactOptions` (None: the engine's defaults).
 
     Example (a tiny pile; seconds)::
 
@@ -339,5 +340,5 @@ def run(particle, wall, *, particle_particle, particle_wall, params: LiftedCylin
                           particle_particle=particle_particle, particle_wall=particle_wall,
                           params=params, profile=profile, rolling_model=rolling_model,
                           threads=threads, output_dir=output_dir, vtk=vtk,
-                          time_step_fraction=time_step_fraction, template=template)
+                          time_step_fraction=time_step_fraction, template=template, contact=contact)
 
