@@ -68,6 +68,19 @@ def test_pile_not_at_rest_is_flagged():
     assert any("not at rest" in f for f in r.flags)
 
 
+def test_contact_options_reach_the_engine():
+    from demcal.engine.simulation import ContactOptions
+
+    def final(contact):
+        r = lc.run(SEED, AL, particle_particle=STICKY, particle_wall=STICKY, profile=TINY, threads=1, contact=contact,
+                   params=tiny(count=150, relax_time_max=0.005, check_interval=0.0025))  # 150: grains stack and turn
+        return r.state.positions
+
+    default = final(None)
+    assert np.array_equal(final(ContactOptions()), default)  # None = the engine's defaults
+    assert not np.array_equal(final(ContactOptions(reduced_lever_arm=False)), default)
+
+
 def test_bad_parameters_name_the_field():
     with pytest.raises(ConfigError, match="outer_diameter"):
         lc.LiftedCylinder(inner_diameter=0.02, outer_diameter=0.01)
