@@ -307,12 +307,17 @@ write_dump   all custom final.dump id radius x y z modify format float %.12e
 
 
 def read_dump(path: Path, cols=(2, 5)) -> tuple[np.ndarray, np.ndarray]:
-    """(columns cols[0]:cols[1] of every atom in id order, half of column 1) of a LAMMPS dump."""
+    """(columns cols[0]:cols[1] of every atom in id order, column 1) of a LAMMPS dump; the pile
+    dumps are ``id radius x y z``, so column 1 is the radius (m).
+
+    Bug fixed 2026-12-15 (pile-xcode): this returned half of column 1, so every LAMMPS pile was
+    measured with half its grains' radii — heights 0.5 mm low, silhouettes 0-2 deg low, profile
+    fits that failed (tests/benchmarks/test_bench_pile_protocol.py)."""
     lines = path.read_text().splitlines()
     i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
     a = np.loadtxt(lines[i + 1:], ndmin=2)
     a = a[np.argsort(a[:, 0])]
-    return a[:, cols[0]:cols[1]], 0.5 * a[:, 1]
+    return a[:, cols[0]:cols[1]], a[:, 1].copy()
 
 
 def measure(pos, rad) -> dict:
