@@ -49,6 +49,7 @@ sys.path.insert(0, str(HERE))
 
 import demcal as dc  # noqa: E402
 from demcal.core.errors import MeasurementError  # noqa: E402
+from demcal.engine.simulation import ContactOptions  # noqa: E402
 from demcal.experiments import _common as common  # noqa: E402
 from demcal.experiments import funnel  # noqa: E402
 from demcal.experiments import lifted_cylinder as lc  # noqa: E402
@@ -166,7 +167,7 @@ def contact_lines(stiffness_factor, mu_s, mu_r_pp, mu_r_pw, *, mur_pp_factor=2.0
     return pair, wall
 
 
-def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = False) -> str:
+def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = False, inner_ring: bool = True) -> str:
     """LAMMPS regions and wall fixes of demcal's tube, lifted by the equal-style variable zlift.
 
     demcal's tube is three walls, each contact found by its own closest point: the inner and
@@ -178,6 +179,9 @@ def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = Fa
     (faces and the outer ring) plus a 1 nm open cylinder at ri for its inner ring. Residual,
     stated: that ring also touches a grain under the rim within one radius of the inner edge,
     where demcal's annulus gives the face only (``probe``: "under rim near inner edge").
+    ``inner_ring=False`` (code ``lammps_noring``, a diagnostic) leaves that ring region out: then
+    the grain under the rim matches demcal, and a grain at the inner corner gets one ring (the
+    inner shell's) where demcal's gets two; the pile angle's change bounds what the residual does.
     ``old=True`` writes the first deck's tube, one solid annulus as an intersection: LAMMPS's
     compound regions report contacts with the faces of their parts only, so a grain touching
     only the bottom inner edge feels nothing there and slips under the rim (the first cross-code
@@ -198,13 +202,13 @@ def tube_lines(ri: float, ro: float, height: float, wall: str, *, old: bool = Fa
         f"region rim_slab cylinder z 0 0 {ro:.10g} 0.0 {eps:.3g} side in {mv}",
         f"region rim_hole cylinder z 0 0 {ri:.10g} -1.0 1.0 side out {mv}",
         "region rim intersect 2 rim_slab rim_hole side out units box",
-        f"fix rim all wall/gran/region {wall} region rim",
-        f"region rim_ring cylinder z 0 0 {ri:.10g} 0.0 {eps:.3g} side in open 1 open 2 {mv}",
-        f"fix rim_ring all wall/gran/region {wall} region rim_ring"]) + "\n"
+        f"fix rim all wall/gran/region {wall} region rim"]
+        + ([f"region rim_ring cylinder z 0 0 {ri:.10g} 0.0 {eps:.3g} side in open 1 open 2 {mv}",
+            f"fix rim_ring all wall/gran/region {wall} region rim_ring"] if inner_ring else [])) + "\n"
 
 
 def lammps_deck(out: Path, p: lc.LiftedCylinder, mu_s, mu_r_pp, mu_r_pw, *, seed=0, stiffness_factor=0.1,
-                mur_pp_factor=2.0) -> dict:
+                mur_pp_factor=2.0, inner_ring=True) -> dict:
     """Write ``data.pile`` and ``in.pile.lmp`` into ``out``; returns the deck's numbers."""
     out.mkdir(parents=True, exist_ok=True)
     pos, rad, dt = demcal_start(p, mu_s, mu_r_pp, mu_r_pw, seed, stiffness_factor)
@@ -243,7 +247,7 @@ fix          floor all wall/gran {wall} zplane 0.0 NULL
 # the tube (see bench_pile_protocol.tube_lines): inner and outer shell with their end rings,
 # and the bottom annulus, lifted by v_zlift
 variable     zlift equal 0.0
-{tube_lines(ri, ro, p.tube_height, wall)}fix          integ all nve/sphere
+{tube_lines(ri, ro, p.tube_height, wall, inner_ring=inner_ring)}fix          integ all nve/sphere
 fix          grav all gravity 9.81 vector 0.0 0.0 -1.0
 compute      ket all ke
 compute      ker all erotate/sphere
@@ -303,12 +307,17 @@ write_dump   all custom final.dump id radius x y z modify format float %.12e
 
 
 def read_dump(path: Path, cols=(2, 5)) -> tuple[np.ndarray, np.ndarray]:
-    """(columns cols[0]:cols[1] of every atom in id order, half of column 1) of a LAMMPS dump."""
+    """(columns cols[0]:cols[1] of every atom in id order, column 1) of a LAMMPS dump; the pile
+    dumps are ``id radius x y z``, so column 1 is the radius (m).
+
+    Bug fixed 2026-12-15 (pile-xcode): this returned half of column 1, so every LAMMPS pile was
+    measured with half its grains' radii — heights 0.5 mm low, silhouettes 0-2 deg low, profile
+    fits that failed (tests/benchmarks/test_bench_pile_protocol.py)."""
     lines = path.read_text().splitlines()
     i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
     a = np.loadtxt(lines[i + 1:], ndmin=2)
     a = a[np.argsort(a[:, 0])]
-    return a[:, cols[0]:cols[1]], 0.5 * a[:, 1]
+    return a[:, cols[0]:cols[1]], a[:, 1].copy()
 
 
 def measure(pos, rad) -> dict:
@@ -326,17 +335,19 @@ def measure(pos, rad) -> dict:
     return out
 
 
-def run_lammps_deck(out: Path, p, mu_s, mu_r_pp, mu_r_pw, *, seed, stiffness_factor, timeout=7200) -> dict:
+def run_lammps_deck(out: Path, p, mu_s, mu_r_pp, mu_r_pw, *, seed, stiffness_factor, timeout=7200,
+                    inner_ring=True) -> dict:
     import lammps_runner as lr
 
-    info = lammps_deck(out, p, mu_s, mu_r_pp, mu_r_pw, seed=seed, stiffness_factor=stiffness_factor)
+    info = lammps_deck(out, p, mu_s, mu_r_pp, mu_r_pw, seed=seed, stiffness_factor=stiffness_factor,
+                       inner_ring=inner_ring)
     lmp = _lmp()
     wall = lr.run_lammps(lmp, 1, out / "in.pile.lmp", out / "log.lammps", timeout)
     log = (out / "log.lammps").read_text()
     pos, rad = read_dump(out / "final.dump")
     marks = [ln for ln in log.splitlines() if ln.startswith("DECK")]
-    return dict(code="lammps", wall_s=round(wall, 1), lost=info["n"] - len(rad), marks=marks,
-                mur_pp_lammps=info["mur_pp_lammps"], dt=info["dt"], **measure(pos, rad))
+    return dict(code="lammps" if inner_ring else "lammps_noring", wall_s=round(wall, 1), lost=info["n"] - len(rad),
+                marks=marks, mur_pp_lammps=info["mur_pp_lammps"], dt=info["dt"], **measure(pos, rad))
 
 
 def demcal_pairs(model: str, mu_s, mu_r_pp, mu_r_pw, d_mean=1.96e-3) -> tuple[str, dict, dict]:
@@ -348,7 +359,7 @@ def demcal_pairs(model: str, mu_s, mu_r_pp, mu_r_pw, d_mean=1.96e-3) -> tuple[st
     as ``standard_limited`` at mu_r,pp, R_i ~ 2 R*); at the wall R* = R_i and mu_r,pw is kept."""
     pp = dict(restitution=E_PP, static_friction=mu_s, rolling_friction=mu_r_pp)
     pw = dict(restitution=E_AL, static_friction=MU_AL, rolling_friction=mu_r_pw)
-    if model != "epsd_k":
+    if model not in ("epsd_k", "epsd_kt"):
         return model, pp, pw
     g_pp, g_pw = rolling_gammas(d_mean)
     pp.update(rolling_friction=2.0 * mu_r_pp, rolling_stiffness=K_ROLL, rolling_damping_coefficient=g_pp)
@@ -356,12 +367,19 @@ def demcal_pairs(model: str, mu_s, mu_r_pp, mu_r_pw, d_mean=1.96e-3) -> tuple[st
     return "epsd", pp, pw
 
 
+def demcal_contact(model: str) -> ContactOptions:
+    """``epsd_kt`` = ``epsd_k`` with the rolling cap on |F_n| incl. damping, as LAMMPS's Fncrit
+    (ContactOptions.rolling_on_total; ``few --cases spin`` with reduced_lever_arm off as well
+    reproduces LAMMPS's landing to 1e-4 mm/s); every other code: the engine's defaults."""
+    return ContactOptions(rolling_on_total=model == "epsd_kt")
+
+
 def run_demcal_deck(p, mu_s, mu_r_pp, mu_r_pw, *, model, seed, stiffness_factor) -> dict:
     t = time.perf_counter()
     engine_model, pp, pw = demcal_pairs(model, mu_s, mu_r_pp, mu_r_pw, p.mean_diameter)
     r = lc.run(SEED, AL, particle_particle=pp, particle_wall=pw,
                params=p, profile=common.Profile("deck", stiffness_factor=stiffness_factor),
-               rolling_model=engine_model, seed=seed, threads=1)
+               rolling_model=engine_model, seed=seed, threads=1, contact=demcal_contact(model))
     d = r.details
     res = dict(code=f"demcal/{model}", wall_s=round(time.perf_counter() - t, 1), lost=d.get("particles_lost"),
                marks=[f"settled t {d['settle_time_s']:.4f} column_top {d['column_height_m']:.5e}",
@@ -414,7 +432,7 @@ def bench_probe(a) -> None:
     res = {"demcal": np.linalg.norm(sim.state().forces, axis=1)}
     pair, wall = contact_lines(a.stiffness_factor, 0.35, 0.0155, 0.0155)
     lmp = _lmp()
-    for variant in ("deck", "old"):
+    for variant in ("deck", "noring", "old"):
         out = Path(a.work) / f"probe_{variant}"
         out.mkdir(parents=True, exist_ok=True)
         with open(out / "data.probe", "w") as fh:
@@ -427,7 +445,8 @@ def bench_probe(a) -> None:
             "units si\natom_style sphere\natom_modify map array\nboundary f f f\ncomm_modify vel yes\n"
             "read_data data.probe\nneighbor 0.2e-3 bin\ntimestep 1e-7\npair_style granular\n"
             f"pair_coeff * * {pair}\nfix floor all wall/gran {wall} zplane 0.0 NULL\nvariable zlift equal {zb}\n"
-            f"{tube_lines(ri, ro, p.tube_height, wall, old=variant == 'old')}fix integ all nve/sphere\nrun 1\n"
+            f"{tube_lines(ri, ro, p.tube_height, wall, old=variant == 'old', inner_ring=variant != 'noring')}"
+            "fix integ all nve/sphere\nrun 1\n"
             "write_dump all custom f.dump id fx fy fz\n")
         lr.run_lammps(lmp, 1, out / "in.probe.lmp", out / "log.lammps", 120)
         f, _ = read_dump(out / "f.dump", cols=(1, 4))
@@ -447,6 +466,11 @@ def _few_start(case: str, rng_seed: int = 0) -> tuple[np.ndarray, np.ndarray, np
         return np.array([[0.0, 0.0, r]]), np.array([r]), np.array([[0.1, 0.0, 0.0]]), np.zeros((1, 3))
     if case == "bounce":  # one sphere hits the plate at 0.5 m/s: normal restitution at the wall
         return np.array([[0.0, 0.0, r + 1e-5]]), np.array([r]), np.array([[0.0, 0.0, -0.5]]), np.zeros((1, 3))
+    if case == "spin":  # a sphere rolling at 0.1 m/s without slip (w = v/R) lands on the plate at 0.5 m/s: the
+        # rolling cap acts while the normal damping force is large, where the codes' caps differ (LAMMPS caps
+        # with |F_n| incl. damping, demcal's rolling models with the elastic F_n)
+        vel, om = np.array([[0.1, 0.0, -0.5]]), np.array([[0.0, 0.1 / r, 0.0]])
+        return np.array([[0.0, 0.0, r + 1e-5]]), np.array([r]), vel, om
     if case == "pair":  # two spheres collide head-on at 0.5 m/s each, above the plate: pair restitution
         pos = np.array([[-r - 1e-5, 0.0, 0.01], [r + 1e-5, 0.0, 0.01]])
         return pos, np.full(2, r), np.array([[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]]), np.zeros((2, 3))
@@ -477,7 +501,7 @@ def _few_start(case: str, rng_seed: int = 0) -> tuple[np.ndarray, np.ndarray, np
 
 
 def bad_case(case):
-    return ValueError(f"few-sphere case {case!r}: expected bounce, pair, roll, tetra or heap")
+    return ValueError(f"few-sphere case {case!r}: expected bounce, spin, pair, roll, tetra or heap")
 
 
 def _few_demcal(case, model, duration, sf, mu_s, mu_r_pp, mu_r_pw):
@@ -489,7 +513,7 @@ def _few_demcal(case, model, duration, sf, mu_s, mu_r_pp, mu_r_pw):
     sc.interaction(seedm, AL, **pw)
     sc.add_plane(point=(0, 0, 0), normal=(0, 0, 1), material=AL)
     sc.add_spheres(pos, rad, material=seedm, velocities=vel, angular_velocities=om)
-    sim = dc.Simulation(sc, rolling_model=engine_model, threads=1, on_lost="remove")
+    sim = dc.Simulation(sc, rolling_model=engine_model, threads=1, on_lost="remove", contact=demcal_contact(model))
     sim.run(duration=duration)
     st = sim.state()
     return st.positions, st.velocities, st.angular_velocities, sim.time_step
@@ -558,6 +582,11 @@ def bench_few(a) -> None:
                 row["restitution_demcal"] = round(float(abs(v_d[0, 2 if case == "bounce" else 0])) / 0.5, 4)
                 row["restitution_lammps"] = round(float(abs(v_l[0, 2 if case == "bounce" else 0])) / 0.5, 4)
                 row["restitution_set"] = E_AL if case == "bounce" else E_PP
+            if case == "spin":
+                for code, v, w in (("demcal", v_d, w_d), ("lammps", v_l, w_l)):
+                    row.update({f"vx_{code}_mm_s": round(1e3 * float(v[0, 0]), 4),
+                                f"vz_{code}_mm_s": round(1e3 * float(v[0, 2]), 4),
+                                f"wy_{code}_rad_s": round(float(w[0, 1]), 4)})
             if case == "roll":
                 v0 = 0.1
                 row["analytic_stop_mm"] = round(1e3 * _roll_stop(v0, MU_AL, mu_r_pw), 3)
@@ -581,10 +610,11 @@ def bench_crosscode(a) -> None:
             for code in codes:
                 head = dict(run=run, lift=v, count=a.count, stiffness_factor=a.stiffness_factor, seed=a.seed,
                             mu_s=mu_s, mu_r_pp=mu_r_pp, mu_r_pw=mu_r_pw)
-                if code == "lammps":
-                    out = Path(a.work) / f"r{run}_v{v:g}_n{a.count}_s{a.seed}"
+                if code in ("lammps", "lammps_noring"):
+                    tag = "" if code == "lammps" else "_noring"
+                    out = Path(a.work) / f"r{run}_v{v:g}_n{a.count}_s{a.seed}{tag}"
                     res = run_lammps_deck(out, p, mu_s, mu_r_pp, mu_r_pw, seed=a.seed,
-                                          stiffness_factor=a.stiffness_factor)
+                                          stiffness_factor=a.stiffness_factor, inner_ring=code == "lammps")
                 else:
                     res = run_demcal_deck(p, mu_s, mu_r_pp, mu_r_pw, model=code, seed=a.seed,
                                           stiffness_factor=a.stiffness_factor)
@@ -628,14 +658,17 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("what", choices=["zhou", "crosscode", "size", "deck", "probe", "few"])
     ap.add_argument("--codes", default="lammps,standard_limited",
-                    help="lammps | standard | standard_limited | epsd | epsd_k (epsd with LAMMPS's k_roll, gamma_roll)")
+                    help="lammps | lammps_noring (deck without the annulus's inner-ring region, a diagnostic) | "
+                    "standard | standard_limited | epsd | epsd_k (epsd with LAMMPS's k_roll, gamma_roll) | epsd_kt "
+                    "(epsd_k with the rolling cap on |F_n| incl. damping, as LAMMPS)")
     ap.add_argument("--points", default="25", help="Table 6 runs (25 = the centre point)")
     ap.add_argument("--lift-speed", default="0.01", help="m/s; comma-separated for several")
     ap.add_argument("--count", type=int, default=2000)
     ap.add_argument("--tube-height", type=float, default=0.10, help="m")
     ap.add_argument("--stiffness-factor", type=float, default=0.01, help="particle E x this in both codes")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--cases", default="bounce,pair,roll,tetra,heap", help="few: bounce | pair | roll | tetra | heap")
+    ap.add_argument("--cases", default="bounce,pair,roll,tetra,heap",
+                    help="few: bounce | spin | pair | roll | tetra | heap")
     ap.add_argument("--duration", type=float, default=1.0, help="few: simulated time (s)")
     ap.add_argument("--masses", default="1,3,10", help="size: funnel charges in g")
     ap.add_argument("--work", default="bench_pile_work", help="LAMMPS decks, logs and dumps go here")
