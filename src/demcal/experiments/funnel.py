@@ -78,10 +78,7 @@ class Funnel:
     silhouette_views: int = 2
 
     def __post_init__(self):
-        if isinstance(self.silhouette_views, bool) or not isinstance(self.silhouette_views, int) \
-                or self.silhouette_views < 1:
-            raise bad_value("Funnel.silhouette_views", self.silhouette_views,
-                            "an integer >= 1 (side views over 180 deg; 2 = 0 and 90 deg)")
+        silhouette_azimuths_deg(self.silhouette_views, owner="Funnel.silhouette_views")  # checks it
         for name in ("fill_time", "mean_diameter", "top_diameter", "outlet_diameter",
                      "cone_height", "outlet_height", "base_diameter", "rest_speed", "time_max",
                      "check_interval", "clog_window"):

@@ -92,10 +92,7 @@ class LiftedCylinder:
     silhouette_views: int = 2
 
     def __post_init__(self):
-        if isinstance(self.silhouette_views, bool) or not isinstance(self.silhouette_views, int) \
-                or self.silhouette_views < 1:
-            raise bad_value("LiftedCylinder.silhouette_views", self.silhouette_views,
-                            "an integer >= 1 (side views over 180 deg; 2 = 0 and 90 deg)")
+        silhouette_azimuths_deg(self.silhouette_views, owner="LiftedCylinder.silhouette_views")  # checks it
         for name in ("inner_diameter", "outer_diameter", "tube_height", "mean_diameter", "lift_speed",
                      "plate_half_size", "rest_speed", "settle_time_max", "relax_time_max",
                      "check_interval"):

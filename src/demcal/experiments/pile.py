@@ -277,18 +277,19 @@ def _toe_cut(x, z, zmin):
     return x[:end], z[:end]
 
 
-def silhouette_azimuths_deg(views: int = 2) -> tuple[float, ...]:
+def silhouette_azimuths_deg(views: int = 2, *, owner: str = "silhouette_views") -> tuple[float, ...]:
     """``views`` camera azimuths (deg) evenly over 180 deg: the side views a lab photographs.
 
     A view from the opposite side is the mirror image of the same silhouette, so 180 deg holds
     every distinct view; 2 (0 and 90 deg) is the default of every pile experiment. Each view
-    gives two flanks; averaging more views averages out the pile's azimuthal bumps.
+    gives two flanks; averaging more views averages out the pile's azimuthal bumps. ``owner``:
+    the field named in the error for a bad ``views``.
 
     >>> silhouette_azimuths_deg(4)
     (0.0, 45.0, 90.0, 135.0)
     """
     if isinstance(views, bool) or not isinstance(views, int | np.integer) or views < 1:
-        raise bad_value("silhouette_views", views, "an integer >= 1 (side views over 180 deg)")
+        raise bad_value(owner, views, "an integer >= 1 (side views over 180 deg; 2 = 0 and 90 deg)")
     return tuple(180.0 * i / int(views) for i in range(int(views)))
 
 

@@ -100,8 +100,12 @@ class ReleaseCatch:
         if not below.any():
             return
         g = -float(sim.gravity[2])
-        for i in np.flatnonzero(below):
-            self.times[int(st.ids[i])] = self.crossing_time(sim.time, st.positions[i, 2], st.velocities[i, 2], g)
+        # the same free fall as crossing_time, for every caught seed at once
+        d = st.positions[below, 2] - self.plane_z
+        u = -st.velocities[below, 2]
+        fall = (np.sqrt(u * u + 2 * g * np.maximum(d, 0.0)) - u) / g
+        t = sim.time + np.where(d > 0, fall, 0.0)
+        self.times.update(zip(st.ids[below].tolist(), t.tolist(), strict=True))
         sim.remove_particles(st.ids[below], reason="released: fell clear of the device to the release plane")
 
 
