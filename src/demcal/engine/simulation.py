@@ -45,7 +45,7 @@ TORQUE_COLS = records.TORQUE_COLS  # torque (3) + limited type-A rolling budget 
 ON_LOST = ("error", "remove")
 BACKENDS = ("cpu", "cuda")
 HIST_COLS = records.HISTORY_COLUMNS  # tangential displacement (3) + rolling spring moment (3)
-WALL_HIST_COLS = HIST_COLS + 6  # + the contact's force and torque on the particle (wall loads)
+WALL_HIST_COLS = records.WALL_HISTORY_COLUMNS  # HIST_COLS + the contact's force and torque on the particle
 
 
 @dataclass(frozen=True)

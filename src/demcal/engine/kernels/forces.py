@@ -11,7 +11,7 @@ import math
 from numba import njit, prange
 
 from demcal.engine.kernels.contact import contact, jkr_break
-from demcal.engine.kernels.records import C_E_STAR, C_GAMMA, WALL_TRIANGLE
+from demcal.engine.kernels.records import C_E_STAR, C_GAMMA, HISTORY_COLUMNS, WALL_HISTORY_COLUMNS, WALL_TRIANGLE
 from demcal.engine.kernels.rolling import needs_inertia
 from demcal.engine.kernels.walls import _mesh_duplicate, _wall_closest
 
@@ -24,6 +24,9 @@ def _pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
     Shared by the CPU kernel (inlined in its prange loop) and the CUDA kernel (one thread).
     At most 30 arguments: CPython passes longer calls as *args, which Numba cannot inline."""
     xi, yi, zi, ri, mi = pos[i, 0], pos[i, 1], pos[i, 2], rad[i], mass[i]
+    # row-invariant loads out of the entry loop (the compiler cannot: the result stores might alias)
+    vix, viy, viz = vel[i, 0], vel[i, 1], vel[i, 2]
+    wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
     mati = mat[i]
     switches = (rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever)
     epsd = needs_inertia(rolling_model)  # only some models (EPSD damping) use the rolling inertia
@@ -43,7 +46,7 @@ def _pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
         if gam > 0.0 and d2 >= rsum * rsum:  # JKR: cohesion acts across a small gap
             reach = rsum - jkr_break(coef[mati, matj, C_E_STAR], ri * rj / rsum, gam)
         if d2 >= reach * reach:
-            for c in range(hist.shape[1]):
+            for c in range(HISTORY_COLUMNS):  # a constant count: stores, not a memset call per entry
                 hist[k, c] = 0.0
             for c in range(3):
                 pf[k, c] = 0.0
@@ -58,15 +61,14 @@ def _pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
             rci, rcj = ri - 0.5 * delta, rj - 0.5 * delta
         else:
             rci, rcj = ri, rj
-        wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
         wjx, wjy, wjz = omega[j, 0], omega[j, 1], omega[j, 2]
         # rotational part of the contact-point velocity: (r_ci w_i + r_cj w_j) x n
         sx = rci * wix + rcj * wjx
         sy = rci * wiy + rcj * wjy
         sz = rci * wiz + rcj * wjz
-        vrx = vel[i, 0] - vel[j, 0] - (sy * nz - sz * ny)
-        vry = vel[i, 1] - vel[j, 1] - (sz * nx - sx * nz)
-        vrz = vel[i, 2] - vel[j, 2] - (sx * ny - sy * nx)
+        vrx = vix - vel[j, 0] - (sy * nz - sz * ny)
+        vry = viy - vel[j, 1] - (sz * nx - sx * nz)
+        vrz = viz - vel[j, 2] - (sx * ny - sy * nx)
         mj = mass[j]
         m_star = mi * mj / (mi + mj)
         r_star = ri * rj / rsum
@@ -77,9 +79,11 @@ def _pair_row(i, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
         pti[k, 0], pti[k, 1], pti[k, 2], pti[k, 3] = res[3], res[4], res[5], res[10]
         ptj[k, 0], ptj[k, 1], ptj[k, 2], ptj[k, 3] = res[6], res[7], res[8], res[11]
         ncont += 1
-        ov = max(delta, 0.0) / min(ri, rj)
-        if ov > worst:
-            worst = ov
+        rmin = min(ri, rj)
+        if delta > worst * rmin * 0.9999999:  # else delta / rmin cannot beat worst: no division
+            ov = max(delta, 0.0) / rmin
+            if ov > worst:
+                worst = ov
     row_overlap[i] = worst
     row_contacts[i] = ncont
 
@@ -124,15 +128,14 @@ def _wall_contact(i, w, pos, vel, omega, rad, mass, mat, wkind, worigin, we1, we
     ri = rad[i]
     x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
     fx, fy, fz, tx, ty, tz, tb, worst, ncont = acc
-    cx, cy, cz, nx, ny, nz, dist = _wall_closest(wkind[w], worigin[w], we1[w], we2[w], we3[w],
-                                                 wparams[w], x, y, z)
+    cx, cy, cz, nx, ny, nz, dist = _wall_closest(w, wkind, worigin, we1, we2, we3, wparams, x, y, z)
     delta = ri - dist
     mw = wmat[w]
     gam = coef[mat[i], mw, C_GAMMA]
     edge = jkr_break(coef[mat[i], mw, C_E_STAR], ri, gam) if gam > 0.0 else 0.0
     if delta <= edge or (wkind[w] == WALL_TRIANGLE and
                          _mesh_duplicate(w, ri, x, y, z, wkind, worigin, we1, we2, we3, wparams)):
-        for c in range(whist.shape[1]):
+        for c in range(WALL_HISTORY_COLUMNS):  # a constant count: stores, not a memset call
             whist[i * nw + w, c] = 0.0
         return acc
     # wall velocity at the contact point: V + Omega a x (c - p)
@@ -206,6 +209,9 @@ def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
     this one copy stays; tests/engine/test_kernels_source.py keeps the two texts identical."""
     for i in prange(n):
         xi, yi, zi, ri, mi = pos[i, 0], pos[i, 1], pos[i, 2], rad[i], mass[i]
+        # row-invariant loads out of the entry loop (the compiler cannot: the result stores might alias)
+        vix, viy, viz = vel[i, 0], vel[i, 1], vel[i, 2]
+        wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
         mati = mat[i]
         switches = (rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever)
         epsd = needs_inertia(rolling_model)  # only some models (EPSD damping) use the rolling inertia
@@ -225,7 +231,7 @@ def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
             if gam > 0.0 and d2 >= rsum * rsum:  # JKR: cohesion acts across a small gap
                 reach = rsum - jkr_break(coef[mati, matj, C_E_STAR], ri * rj / rsum, gam)
             if d2 >= reach * reach:
-                for c in range(hist.shape[1]):
+                for c in range(HISTORY_COLUMNS):  # a constant count: stores, not a memset call per entry
                     hist[k, c] = 0.0
                 for c in range(3):
                     pf[k, c] = 0.0
@@ -240,15 +246,14 @@ def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
                 rci, rcj = ri - 0.5 * delta, rj - 0.5 * delta
             else:
                 rci, rcj = ri, rj
-            wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
             wjx, wjy, wjz = omega[j, 0], omega[j, 1], omega[j, 2]
             # rotational part of the contact-point velocity: (r_ci w_i + r_cj w_j) x n
             sx = rci * wix + rcj * wjx
             sy = rci * wiy + rcj * wjy
             sz = rci * wiz + rcj * wjz
-            vrx = vel[i, 0] - vel[j, 0] - (sy * nz - sz * ny)
-            vry = vel[i, 1] - vel[j, 1] - (sz * nx - sx * nz)
-            vrz = vel[i, 2] - vel[j, 2] - (sx * ny - sy * nx)
+            vrx = vix - vel[j, 0] - (sy * nz - sz * ny)
+            vry = viy - vel[j, 1] - (sz * nx - sx * nz)
+            vrz = viz - vel[j, 2] - (sx * ny - sy * nx)
             mj = mass[j]
             m_star = mi * mj / (mi + mj)
             r_star = ri * rj / rsum
@@ -259,9 +264,11 @@ def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
             pti[k, 0], pti[k, 1], pti[k, 2], pti[k, 3] = res[3], res[4], res[5], res[10]
             ptj[k, 0], ptj[k, 1], ptj[k, 2], ptj[k, 3] = res[6], res[7], res[8], res[11]
             ncont += 1
-            ov = max(delta, 0.0) / min(ri, rj)
-            if ov > worst:
-                worst = ov
+            rmin = min(ri, rj)
+            if delta > worst * rmin * 0.9999999:  # else delta / rmin cannot beat worst: no division
+                ov = max(delta, 0.0) / rmin
+                if ov > worst:
+                    worst = ov
         row_overlap[i] = worst
         row_contacts[i] = ncont
 

@@ -11,7 +11,7 @@ from numba import njit, prange
 from demcal.engine.kernels.records import STATUS_LOST, STATUS_NAN, STATUS_OK, STATUS_OVERLAP
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # a call per particle and half kick otherwise
 def _spin_scale(wx, wy, wz, b):
     """Factor on w after the limited type-A budget b = h M / I (rad/s): the implicit Coulomb-like
     step shortens w by b and stops it rather than reverse it; 1 without a budget."""

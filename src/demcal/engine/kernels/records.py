@@ -22,6 +22,8 @@ from demcal.engine.kernels.rolling import ROLLING
 
 # history columns of a pair / wall contact: tangential (3) then the widest rolling model (3)
 HISTORY_COLUMNS = TANGENTIAL["mindlin"].history + _ROLLING_HISTORY
+# a wall contact's history row: the same columns, then its force and torque on the particle (wall loads)
+WALL_HISTORY_COLUMNS = HISTORY_COLUMNS + 6
 ROLLING_NONE = ROLLING["none"].code
 ROLLING_STANDARD = ROLLING["standard"].code
 ROLLING_EPSD = ROLLING["epsd"].code

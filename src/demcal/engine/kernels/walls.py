@@ -67,22 +67,31 @@ def _triangle_closest(a, ab, ac, nrm, x, y, z):
     return cx, cy, cz, nrm[0], nrm[1], nrm[2], 0.0, region
 
 
-@njit(cache=True)
-def _wall_closest(kind, o, e1, e2, e3, prm, x, y, z):
-    """Closest point c on a wall surface to (x, y, z), the unit normal from c to the point,
-    and the signed distance (for planes) or distance (others)."""
-    if kind == WALL_TRIANGLE:
-        r = _triangle_closest(o, e1, e2, e3, x, y, z)
+@njit(cache=True, inline="always")
+def _wall_closest(w, kind, origin, e1, e2, e3, prm, x, y, z):
+    """Closest point c on the surface of wall w to (x, y, z), the unit normal from c to the
+    point, and the signed distance (for planes) or distance (others).
+
+    Takes the wall arrays and the row w, not the rows as views: a view of a row costs a
+    reference count per call, and inlined (``inline="always"``) into the per-particle loop
+    this is a plain read of a few numbers (benchmarks/README.md, engine3)."""
+    k = kind[w]
+    if k == WALL_TRIANGLE:
+        r = _triangle_closest(origin[w], e1[w], e2[w], e3[w], x, y, z)
         return r[0], r[1], r[2], r[3], r[4], r[5], r[6]
-    rx, ry, rz = x - o[0], y - o[1], z - o[2]
-    l3 = rx * e3[0] + ry * e3[1] + rz * e3[2]
-    if kind == WALL_PLANE:
-        return x - l3 * e3[0], y - l3 * e3[1], z - l3 * e3[2], e3[0], e3[1], e3[2], l3
-    l1 = rx * e1[0] + ry * e1[1] + rz * e1[2]
-    l2 = rx * e2[0] + ry * e2[1] + rz * e2[2]
-    if kind == WALL_PLATE:
-        c1 = min(max(l1, -prm[0]), prm[0])
-        c2 = min(max(l2, -prm[1]), prm[1])
+    ox, oy, oz = origin[w, 0], origin[w, 1], origin[w, 2]
+    e3x, e3y, e3z = e3[w, 0], e3[w, 1], e3[w, 2]
+    rx, ry, rz = x - ox, y - oy, z - oz
+    l3 = rx * e3x + ry * e3y + rz * e3z
+    if k == WALL_PLANE:
+        return x - l3 * e3x, y - l3 * e3y, z - l3 * e3z, e3x, e3y, e3z, l3
+    e1x, e1y, e1z = e1[w, 0], e1[w, 1], e1[w, 2]
+    e2x, e2y, e2z = e2[w, 0], e2[w, 1], e2[w, 2]
+    l1 = rx * e1x + ry * e1y + rz * e1z
+    l2 = rx * e2x + ry * e2y + rz * e2z
+    if k == WALL_PLATE:
+        c1 = min(max(l1, -prm[w, 0]), prm[w, 0])
+        c2 = min(max(l2, -prm[w, 1]), prm[w, 1])
         c3 = 0.0
     else:
         rho = math.sqrt(l1 * l1 + l2 * l2)
@@ -90,25 +99,25 @@ def _wall_closest(kind, o, e1, e2, e3, prm, x, y, z):
             u1, u2 = l1 / rho, l2 / rho
         else:
             u1, u2 = 1.0, 0.0
-        if kind == WALL_FRUSTUM:
-            r0, r1, h = prm[0], prm[1], prm[2]
+        if k == WALL_FRUSTUM:
+            r0, r1, h = prm[w, 0], prm[w, 1], prm[w, 2]
             sr, sz = r1 - r0, h
             t = ((rho - r0) * sr + l3 * sz) / (sr * sr + sz * sz)
             t = min(max(t, 0.0), 1.0)
             rc = r0 + t * sr
             c3 = t * sz
         else:  # disc / annulus
-            rc = min(max(rho, prm[0]), prm[1])
+            rc = min(max(rho, prm[w, 0]), prm[w, 1])
             c3 = 0.0
         c1, c2 = rc * u1, rc * u2
-    cx = o[0] + c1 * e1[0] + c2 * e2[0] + c3 * e3[0]
-    cy = o[1] + c1 * e1[1] + c2 * e2[1] + c3 * e3[1]
-    cz = o[2] + c1 * e1[2] + c2 * e2[2] + c3 * e3[2]
+    cx = ox + c1 * e1x + c2 * e2x + c3 * e3x
+    cy = oy + c1 * e1y + c2 * e2y + c3 * e3y
+    cz = oz + c1 * e1z + c2 * e2z + c3 * e3z
     dx, dy, dz = x - cx, y - cy, z - cz
     dist = math.sqrt(dx * dx + dy * dy + dz * dz)
     if dist > 0.0:
         return cx, cy, cz, dx / dist, dy / dist, dz / dist, dist
-    return cx, cy, cz, e3[0], e3[1], e3[2], 0.0
+    return cx, cy, cz, e3x, e3y, e3z, 0.0
 
 
 @njit(cache=True)
@@ -118,7 +127,7 @@ def wall_distances(kind, origin, e1, e2, e3, params, pos, rad):
     out = np.empty((n, nw))
     for i in range(n):
         for w in range(nw):
-            res = _wall_closest(kind[w], origin[w], e1[w], e2[w], e3[w], params[w], pos[i, 0], pos[i, 1], pos[i, 2])
+            res = _wall_closest(w, kind, origin, e1, e2, e3, params, pos[i, 0], pos[i, 1], pos[i, 2])
             out[i, w] = rad[i] - res[6]
     return out
 
@@ -140,8 +149,7 @@ def wall_candidates(n, pos, rad, mat, kind, origin, e1, e2, e3, params, wmat, mo
         for w in range(nw):
             ok = moving[w] != 0
             if not ok:
-                res = _wall_closest(kind[w], origin[w], e1[w], e2[w], e3[w], params[w], pos[i, 0], pos[i, 1],
-                                    pos[i, 2])
+                res = _wall_closest(w, kind, origin, e1, e2, e3, params, pos[i, 0], pos[i, 1], pos[i, 2])
                 gam = coef[mat[i], wmat[w], C_GAMMA]
                 edge = jkr_break(coef[mat[i], wmat[w], C_E_STAR], rad[i], gam) if gam > 0.0 else 0.0
                 ok = res[6] - rad[i] < reach - edge  # edge: the negative JKR break-off overlap
