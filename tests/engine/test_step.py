@@ -52,3 +52,24 @@ def test_particle_removed_at_the_same_step_with_fused_steps():
     assert a.removed and a.removed == b.removed
     for x, y in zip(_arrays(a), _arrays(b), strict=True):
         assert np.array_equal(x, y)
+
+
+def test_row_overlap_is_the_largest_overlap_over_the_smaller_radius_exactly():
+    """The pair pass divides delta / min(R_i, R_j) only where it can beat the row's worst so far
+    (kernels.forces); the guard's number must still be that quotient to the last bit, also for
+    near-ties and with a deeper overlap listed after shallower ones."""
+    ball = dc.Material("ball", density=1058.0, youngs_modulus=52e6, poisson_ratio=0.25)
+    s = dc.Scene(gravity=(0.0, 0.0, 0.0))
+    s.interaction(ball, ball, restitution=0.35, static_friction=0.35, rolling_friction=0.0155)
+    r0, rj = 1.0e-3, np.array([0.9e-3, 1.1e-3, 0.95e-3, 1.05e-3, 0.9e-3])
+    frac = np.array([0.05, 0.12, 0.12 * (1 + 3e-16), 0.08, 0.1200000001])  # of the smaller radius
+    d = r0 + rj - frac * np.minimum(r0, rj)
+    ang = np.linspace(0.0, 2.0 * np.pi, len(rj), endpoint=False)
+    pos = np.vstack([[0.0, 0.0, 0.0], np.c_[d * np.cos(ang), d * np.sin(ang), np.zeros(len(rj))]])
+    s.add_spheres(pos, np.r_[r0, rj], material=ball)
+    sim = dc.Simulation(s, threads=1)
+    p, r = sim._pos[: sim._n], sim._rad[: sim._n]
+    dx, dy, dz = (p[0] - p[1:]).T
+    delta = (r[0] + r[1:]) - np.sqrt(dx * dx + dy * dy + dz * dz)
+    want = np.max(np.maximum(delta, 0.0) / np.minimum(r[0], r[1:]))
+    assert sim._row_overlap[0] == want
