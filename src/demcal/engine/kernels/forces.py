@@ -8,10 +8,19 @@ and ``gather_forces`` inline them into their prange loops (no hand-written copie
 
 import math
 
-from numba import njit, prange
+from numba import literally, njit, prange, types
+from numba.extending import overload
 
 from demcal.engine.kernels.contact import contact, jkr_break
-from demcal.engine.kernels.records import C_E_STAR, C_GAMMA, HISTORY_COLUMNS, WALL_HISTORY_COLUMNS, WALL_TRIANGLE
+from demcal.engine.kernels.records import (
+    C_E_STAR,
+    C_GAMMA,
+    HISTORY_COLUMNS,
+    ROLLING_NONE,
+    WALL_HISTORY_COLUMNS,
+    WALL_TRIANGLE,
+)
+from demcal.engine.kernels.rolling import CODES as ROLLING_CODES
 from demcal.engine.kernels.rolling import needs_inertia
 from demcal.engine.kernels.walls import _mesh_duplicate, _wall_closest
 
@@ -206,7 +215,12 @@ def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
 
     The loop body is ``pair_row``'s, written out: inlining it (``inline="always"``) measured
     12 % slower on the benchmark bed (0.97 vs 0.86 ms CPU per pass, benchmarks/README.md), so
-    this one copy stays; tests/engine/test_kernels_source.py keeps the two texts identical."""
+    this one copy stays; tests/engine/test_kernels_source.py keeps the two texts identical.
+
+    ``rolling_model`` is a compile-time constant here (one compiled pass per rolling model,
+    picked by ``pair_forces_by_model``): the model dispatch of the contact law then folds to the
+    one model, which measured 5 % of the pass on the benchmark bed (benchmarks/README.md, engine3)."""
+    literally(rolling_model)
     for i in prange(n):
         xi, yi, zi, ri, mi = pos[i, 0], pos[i, 1], pos[i, 2], rad[i], mass[i]
         # row-invariant loads out of the entry loop (the compiler cannot: the result stores might alias)
@@ -271,6 +285,50 @@ def pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist,
                     worst = ov
         row_overlap[i] = worst
         row_contacts[i] = ncont
+
+
+def pair_forces_by_model(start, n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist,
+                         rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj,
+                         row_overlap, row_contacts):
+    """``pair_forces`` compiled for the run's rolling model (start: 0); in compiled code a chain of
+    branches over the registered codes (engine.kernels.rolling), each calling the pass compiled for
+    that code; an unknown code runs as ``none`` (adds nothing, as the contact law's dispatch)."""
+    pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, rolling_model,
+                rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap, row_contacts)
+
+
+@overload(pair_forces_by_model)
+def _pair_forces_by_model(start, n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist,
+                          rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj,
+                          row_overlap, row_contacts):
+    if not isinstance(start, types.IntegerLiteral):
+        return (lambda start, n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, rolling_model,
+                rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap,
+                row_contacts: literally(start))
+    s = start.literal_value
+    if s >= len(ROLLING_CODES):
+        code = ROLLING_NONE
+
+        def impl(start, n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, rolling_model,
+                 rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap,
+                 row_contacts):
+            pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, code,
+                        rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap,
+                        row_contacts)
+        return impl
+    code, nxt = ROLLING_CODES[s], s + 1
+
+    def impl(start, n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, rolling_model,
+             rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap, row_contacts):
+        if rolling_model == code:
+            pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, code,
+                        rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap,
+                        row_contacts)
+        else:
+            pair_forces_by_model(nxt, n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist,
+                                 rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf,
+                                 pti, ptj, row_overlap, row_contacts)
+    return impl
 
 
 @njit(parallel=True, cache=True)

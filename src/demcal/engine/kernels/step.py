@@ -15,7 +15,7 @@ kernels it calls may live in different files.
 from numba import njit
 
 from demcal.engine.kernels.bodies import body_kick, body_kick_drift
-from demcal.engine.kernels.forces import gather_forces, pair_forces
+from demcal.engine.kernels.forces import gather_forces, pair_forces_by_model
 from demcal.engine.kernels.integrate import check_state, kick_checked, kick_drift_max
 from demcal.engine.kernels.records import STATUS_OK, STATUS_REBUILD
 from demcal.engine.kernels.walls import move_walls
@@ -29,9 +29,9 @@ def _forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nb, wall
     wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang, waxis, wpoint, wstart, wend, wactive, whist = walls[:15]
     wc_start, wc = walls.cand_start, walls.cand
     rolling_model, rolling_damping, clip_normal, coulomb_on_total, reduced_lever = opts
-    pair_forces(n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, rolling_model,
-                rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap,
-                row_contacts)
+    pair_forces_by_model(0, n, pos, vel, omega, rad, mass, mat, nbr_start, nbr_j, hist, coef, dt_hist, rolling_model,
+                         rolling_damping, clip_normal, coulomb_on_total, reduced_lever, pf, pti, ptj, row_overlap,
+                         row_contacts)
     gather_forces(n, pos, vel, omega, rad, mass, mat, force, torque, gravity, nbr_start, rev_start,
                        rev_k, pf, pti, ptj, wkind, worigin, we1, we2, we3, wparams, wmat, wvel, wang,
                        waxis, wpoint, wactive, whist, wc_start, wc, coef, dt_hist,

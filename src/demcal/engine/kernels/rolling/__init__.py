@@ -80,6 +80,7 @@ ROLLING: dict[str, RollingModel] = _discover()
 _BY_CODE = tuple(sorted(ROLLING.values(), key=lambda m: m.code))
 HISTORY = max(m.history for m in ROLLING.values())  # widest rolling history (columns after the tangential 3)
 NEEDS_INERTIA = tuple(m.code for m in _BY_CODE if m.needs_inertia)
+CODES = tuple(m.code for m in _BY_CODE)  # every registered model's code, in code order
 
 
 def rolling_model(name: str) -> RollingModel:
