@@ -127,3 +127,19 @@ def test_table6_centre_pile_lifted_slowly_stands_near_the_lab_angle():
                threads=1)
     assert r.details["at_rest"], r.flags
     assert abs(r.responses["angle_silhouette_deg"] - 20.41) < 2.0, r.responses
+
+
+def test_observer_sees_the_stages_and_changes_nothing():
+    # the diagnostic hook of bench_pile_protocol.py crosscode (settled / lift / final positions)
+    stages = []
+
+    def run(observer):
+        return lc.run(SEED, AL, particle_particle=STICKY, particle_wall=STICKY, profile=TINY, threads=1,
+                      params=tiny(count=150, relax_time_max=0.005, check_interval=0.0025), observer=observer)
+
+    seen = run(lambda stage, sim: stages.append((stage, sim.time, sim.state().count)))
+    assert stages[0][0] == "settled" and stages[-1][0] == "relaxed"
+    lift = [s for s in stages if s[0] == "lift"]
+    assert len(lift) >= 1 and all(a[1] < b[1] for a, b in zip(lift, lift[1:], strict=False))
+    assert stages[-1][1] == pytest.approx(seen.state.time)
+    assert np.array_equal(run(None).state.positions, seen.state.positions)

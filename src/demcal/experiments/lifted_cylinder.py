@@ -205,7 +205,8 @@ def lattice_fill(radii: np.ndarray, tube_radius: float, rng: np.random.Generator
 
 
 def _one(particle, wall, *, particle_particle, particle_wall, params, profile, rolling_model,
-         seed, threads, output_dir, vtk, time_step_fraction, template=None, contact=None) -> Result:
+         seed, threads, output_dir, vtk, time_step_fraction, template=None, contact=None,
+         observer=None) -> Result:
     import demcal as dc
     from demcal.geometry.motion import Motion
 
@@ -245,6 +246,8 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
     if not mon.at_rest:
         flags.append(f"bed not at rest after {p.settle_time_max} s (rms speed {mon.last:.3g} m/s > "
                      f"{p.rest_speed} m/s); lifted anyway")
+    if observer is not None:
+        observer("settled", sim)
     watch.lap("settle")
 
     # 2) lift until the rim clears the highest particle by one largest diameter
@@ -259,8 +262,13 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
         rim = s.wall_origin(tube[0])[2]
         return st.count == 0 or rim >= float(np.max(st.positions[:, 2] + st.radii)) + clearance
 
+    def lift_check(s):
+        if observer is not None:
+            observer("lift", s)
+        return free(s)
+
     lift_max = p.lift_time_max or (col_top + clearance) / v + 0.05
-    sim.run(duration=lift_max, callback=free, callback_interval=p.check_interval)
+    sim.run(duration=lift_max, callback=lift_check, callback_interval=p.check_interval)
     for g in tube:
         sim.set_motion(g, None)
     details.update(lift_time_s=sim.time - t_lift0, rim_height_at_free_m=float(sim.wall_origin(tube[0])[2]),
@@ -277,6 +285,8 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
     if not mon.at_rest:
         flags.append(f"pile not at rest after relaxing {p.relax_time_max} s (rms speed "
                      f"{mon.last:.3g} m/s > rest_speed = {p.rest_speed} m/s)")
+    if observer is not None:
+        observer("relaxed", sim)
     watch.lap("relax")
 
     st = sim.state()
@@ -312,7 +322,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
 def run(particle, wall, *, particle_particle, particle_wall, params: LiftedCylinder | None = None,
         profile="full", rolling_model: str = "standard", seed: int = 0, replicates: int = 1,
         threads: int | None = None, output_dir: str | None = None, vtk: bool = False,
-        time_step_fraction: float = 0.2, template=None, contact=None) -> Result:
+        time_step_fraction: float = 0.2, template=None, contact=None, observer=None) -> Result:
     """Run the lifted-cylinder test (``template``: a :class:`~demcal.particles.shapes.ClumpTemplate`
     fills the tube with ``count`` multi-sphere particles instead of spheres); responses
     ``angle_deg`` (particle profiles, mean +- SD over flanks), ``angle_silhouette_deg``
@@ -324,6 +334,9 @@ def run(particle, wall, *, particle_particle, particle_wall, params: LiftedCylin
     ``seed .. seed+n-1``, mean and SD of each response (the pure error of a design).
     output_dir: side-view picture (and a .vtp file with ``vtk=True``) go there.
     contact: :class:`demcal.engine.simulation.ContactOptions` (None: the engine's defaults).
+    observer: ``observer(stage, sim)``, called with "settled" (bed at rest, before the lift),
+    "lift" (every ``check_interval`` of the lift) and "relaxed" (the final state): a diagnostic
+    hook (benchmarks/bench_pile_protocol.py saves the positions there); it must not change sim.
 
     Example (a tiny pile; seconds)::
 
@@ -344,5 +357,6 @@ def run(particle, wall, *, particle_particle, particle_wall, params: LiftedCylin
                           particle_particle=particle_particle, particle_wall=particle_wall,
                           params=params, profile=profile, rolling_model=rolling_model,
                           threads=threads, output_dir=output_dir, vtk=vtk,
-                          time_step_fraction=time_step_fraction, template=template, contact=contact)
+                          time_step_fraction=time_step_fraction, template=template, contact=contact,
+                          observer=observer)
 
