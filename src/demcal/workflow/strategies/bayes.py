@@ -3,7 +3,11 @@
 1. A space-filling design (Latin hypercube or Sobol) over the parameter ranges (the prior:
    uniform on each range) is run for every test.
 2. Each target response gets a Gaussian-process surrogate over the runs so far; its white
-   noise term is the run-to-run scatter of the simulation.
+   noise term is the run-to-run scatter of the simulation. ``replicates = n`` runs the centre of
+   the ranges n times in the initial design (each run its own seed); the pooled scatter of all
+   runs at one point (those and any other repeated point) is the least noise the surrogate may
+   fit, so it cannot read run-to-run scatter as a response (a few single DEM piles can look
+   smooth).
 3. The posterior over the parameters given every target (value ± SD) is sampled by MCMC
    (emcee) on the surrogates; the surrogate's own variance is added to each target's, so an
    unsure surrogate gives a wide posterior, not a wrong narrow one. A target's ``sd`` is the
@@ -93,6 +97,7 @@ class BayesianSettings(StrategySettings):
     kind: Literal["bayesian"] = "bayesian"
     max_runs: int = Field(60, ge=2)                 # budget: simulations of all tests together
     initial_runs: int | None = Field(None, ge=2)    # [3 x parameters + 2, up to a whole batch]
+    replicates: int = Field(0, ge=0)                # runs at the ranges' centre, added to the initial design
     batch: int | None = Field(None, ge=1)           # [the executor's worker count]
     design: Literal["latin-hypercube", "sobol"] = "latin-hypercube"
     parameters: list[str] | None = None             # calibrated [all project parameters]
@@ -165,7 +170,7 @@ class BayesianStrategy(Strategy):
             return out + [exc.problem]
         if not any(t.targets for t in tests):
             out.append(("targets", {}, "at least one target with its SD"))
-        n_init = cls._initial(project, settings, 1)
+        n_init = cls._initial(project, settings, 1) + settings.replicates
         n_tests = sum(1 for t in tests if t.targets)
         if n_init * n_tests > settings.max_runs:
             out.append(("strategy.max_runs", settings.max_runs,
@@ -252,6 +257,8 @@ class BayesianStrategy(Strategy):
                 new = rec["summary"]["rows"]
             elif k == 0:
                 new = self._initial_rows(project, names, low, high, self._initial(project, s, batch))
+                centre = {n: float(0.5 * (lo + hi)) for n, lo, hi in zip(names, low, high, strict=True)}
+                new = new + [dict(centre) for _ in range(s.replicates)]
             elif ctx.executor is None:
                 break  # the next batch is chosen when the calibration runs again
             elif fill:
@@ -436,7 +443,8 @@ class BayesianStrategy(Strategy):
         for t in tests:
             for resp, (value, sd) in t.targets.items():
                 cols, X, y = data[(t.name, resp)]
-                gp = sg.ResponseGP().fit(X, y, seed=seed)
+                rep_var, _dof = sg.replicate_variance(X, y)
+                gp = sg.ResponseGP().fit(X, y, seed=seed, noise_floor_var=rep_var if _dof else None)
                 models.append(sg.Model(f"{t.name}:{resp}", gp, cols, value, sd))
         samples, logp = sg.sample_posterior(models, len(names), seed=seed, walkers=s.walkers, steps=s.steps,
                                             burn=s.steps // 3)
@@ -494,6 +502,9 @@ class BayesianStrategy(Strategy):
             target_rows[m.name] = {"target": m.target, "target_sd": m.sd, "predicted_at_best": float(mu[0]),
                                    "surrogate_sd_at_best": float(np.sqrt(var[0])),
                                    "simulation_scatter_sd": float(np.sqrt(m.gp.noise_var)),
+                                   "replicate_sd": (None if m.gp.noise_floor_var is None
+                                                    else float(np.sqrt(m.gp.noise_floor_var))),
+                                   "replicate_dof": int(sg.replicate_variance(m.gp.X, m.gp.y)[1]),
                                    "runs_in_fit": int(len(m.gp.y))}
         table = self._table(ctx, tests, rows, names, iters)
         runs_used = int(len(rows) * len(tests))

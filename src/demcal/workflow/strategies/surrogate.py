@@ -5,7 +5,9 @@ scales and the uniform prior are the same for every parameter.
 
 * :class:`ResponseGP` — scikit-learn Gaussian process of one response: constant x Matérn 5/2
   with one length scale per parameter, plus a white-noise term that is the run-to-run
-  scatter of the simulation (replicates and near neighbours estimate it).
+  scatter of the simulation. Where the runs hold replicates (runs at the same point),
+  :func:`replicate_variance` pools their scatter and the white-noise term may not fall below
+  it: a few single runs cannot then be read as signal (the rapeseed pile, 2026-12-23).
 * :func:`log_posterior` — uniform prior on the box, Gaussian likelihood of every target with
   variance (target SD² + surrogate variance), so an unsure surrogate widens the posterior
   instead of making it confidently wrong.
@@ -34,8 +36,32 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Model", "ResponseGP", "choose_batch", "identifiability", "log_posterior", "sample_posterior",
-           "summarise", "valley_map"]
+__all__ = ["Model", "ResponseGP", "choose_batch", "identifiability", "log_posterior", "replicate_variance",
+           "sample_posterior", "summarise", "valley_map"]
+
+
+def replicate_variance(X: np.ndarray, y: np.ndarray, *, decimals: int = 9) -> tuple[float, int]:
+    """Pooled within-point variance of ``y`` over the rows of ``X`` that coincide, and its degrees
+    of freedom: sum over groups of (n_i - 1). ``(nan, 0)`` when no point is repeated.
+
+    Rows are the same point when they agree to ``decimals`` places (coded units).
+
+    >>> X = np.array([[0.0], [0.0], [0.0], [1.0], [1.0], [0.5]])
+    >>> v, dof = replicate_variance(X, np.array([1.0, 2.0, 3.0, 5.0, 7.0, 9.0]))
+    >>> (round(v, 6), dof)   # ((1 + 0 + 1) + (1 + 1)) / (2 + 1)
+    (1.333333, 3)
+    """
+    X = np.round(np.asarray(X, float), decimals)
+    y = np.asarray(y, float)
+    _, inv = np.unique(X, axis=0, return_inverse=True)
+    inv = np.ravel(inv)
+    n = np.bincount(inv)
+    dof = int(np.sum(n - 1))
+    if dof == 0:
+        return math.nan, 0
+    means = np.bincount(inv, weights=y) / n
+    ss = float(np.sum((y - means[inv]) ** 2))
+    return ss / dof, dof
 
 
 class ResponseGP:
@@ -44,8 +70,16 @@ class ResponseGP:
     def __init__(self, restarts: int = 3):
         self.restarts = restarts
         self.gp = None
+        self.noise_floor_var = None
 
-    def fit(self, X: np.ndarray, y: np.ndarray, *, seed: int = 0) -> ResponseGP:
+    def fit(self, X: np.ndarray, y: np.ndarray, *, seed: int = 0,
+            noise_floor_var: float | None = None) -> ResponseGP:
+        """Fit to coded ``X`` (n, d) and ``y`` (n,).
+
+        noise_floor_var: the least run-to-run variance (response unit²) the white-noise term may take,
+        e.g. the replicates' pooled variance (:func:`replicate_variance`); None or not > 0: the term
+        is free in (1e-8, 1) x var(y), as it always was.
+        """
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.gaussian_process import GaussianProcessRegressor
         from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
@@ -53,8 +87,17 @@ class ResponseGP:
         X = np.asarray(X, float)
         y = np.asarray(y, float)
         d = X.shape[1]
+        noise0, bounds = 1e-2, (1e-8, 1.0)
+        if noise_floor_var is not None and math.isfinite(noise_floor_var) and noise_floor_var > 0:
+            # normalize_y divides y by its SD (ddof 0): the floor in those units
+            var_y = float(np.var(y))
+            floor = noise_floor_var / var_y if var_y > 0 else 1.0
+            floor = max(floor, 1e-8)
+            bounds = (floor, max(1.0, 10.0 * floor))
+            noise0 = min(max(noise0, floor), bounds[1])
+            self.noise_floor_var = float(noise_floor_var)
         kernel = (ConstantKernel(1.0, (1e-3, 1e3)) * Matern(np.ones(d), (5e-2, 1e2), nu=2.5)
-                  + WhiteKernel(1e-2, (1e-8, 1.0)))
+                  + WhiteKernel(noise0, bounds))
         gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=self.restarts,
                                       random_state=seed)
         with warnings.catch_warnings():
