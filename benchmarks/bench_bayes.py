@@ -21,13 +21,20 @@ then its confirmation runs; compare with the RSM chain's 33 runs (examples/pakch
 ``examples``: per example (pakchoi, rapeseed; quick profile), in the same run and each in its own
 temporary copy of the project file (own output folder): the RSM chain as the project is, then
 ``[strategy] kind = "bayesian"`` on the factors that run's response-surface stage used (the
-project's ranges for them), the same confirmation stage and tolerance, a budget of half the RSM's
-simulations less the confirmation replicates, the target SD assumed (``--sd``) where the project
-gives none. The seed-metering validation stage is off in both (it is not calibration). Prints
-simulations (every job in the run store), wall time, confirmation mean ± SD vs target, relative
-error, within/outside tolerance, and PASS/FAIL for "bayesian within tolerance with <= half the
-RSM's simulations". Writes benchmarks/results/local/bayes_examples_<example>.json. ``--work DIR``
-keeps the run stores (a killed run resumes when the same command is started again).
+project's ranges for them), the same confirmation stage and tolerance. Counting rule (2026-12-23):
+the *search* simulations (every job in the run store but the confirmation's) are compared; the
+confirmation piles are counted apart and are the same number for both (the project's
+``[stages.confirmation] replicates``): a confirmation that can judge the tolerance band may need more
+piles than the search itself, and counting it in would make "half the RSM's simulations" impossible
+whatever the strategy. The bayesian budget ``max_runs`` = floor(RSM search / 2); its initial design
+replicates the ranges' centre as often as the RSM design has centre points (``replicates``: the
+same replicate information, from which its surrogate learns the run-to-run scatter); the target SD
+is assumed (``--sd``) where the project gives none. The seed-metering validation stage is off in
+both (it is not calibration). Prints simulations (search + confirmation), wall time, confirmation
+mean ± SD (n) vs target, relative error, within/outside tolerance, and PASS/FAIL for "bayesian
+within tolerance with <= half the RSM's search simulations". Writes
+benchmarks/results/local/bayes_examples_<example>.json. ``--work DIR`` keeps the run stores (a killed
+run resumes when the same command is started again).
 """
 
 from __future__ import annotations
@@ -209,6 +216,9 @@ initial_runs = {initial}
 batch = {workers}
 """
 
+REPLICATES_EXTRA = """replicates = {replicates}    # runs at the ranges' centre (the RSM design's centre points)
+"""
+
 #: example folder -> (its target response, the RSM's response-surface factors as its README gives them;
 #: ``examples`` takes them from the RSM run itself, the stand-alone ``pakchoi`` subcommand from here)
 EXAMPLES = {"pakchoi": ("angle_silhouette_deg", ["D", "E"]),
@@ -247,6 +257,7 @@ def _run_example(example: str, work: Path, workers: int, extra: str = "") -> dic
                                        "GROUP BY s.stage ORDER BY MIN(j.created)").fetchall():
             per_stage[stage] = int(n)
     conf = res.stage("confirmation")
+    n_conf = sum(n for stage, n in per_stage.items() if stage.endswith("confirmation"))
     c = None
     if conf is not None and conf.complete:
         resp, r = next(iter(conf.summary["responses"].items()))
@@ -254,6 +265,7 @@ def _run_example(example: str, work: Path, workers: int, extra: str = "") -> dic
              "relative_error_percent": r["relative_error_percent"], "within_tolerance": r["within_tolerance"],
              "tolerance_percent": conf.summary["tolerance_percent"], "settings": conf.summary["settings"]}
     return {"result": res, "simulations": int(sum(counts.values())), "job_status": counts,
+            "search": int(sum(counts.values())) - n_conf, "confirmation_runs": n_conf,
             "per_stage": per_stage, "wall_s": wall, "confirmation": c, "verdict": res.verdict.text}
 
 
@@ -276,16 +288,19 @@ def pakchoi(workers: int, max_runs: int, initial: int, sd: float) -> dict:
 
 def _row(strategy: str, r: dict) -> dict:
     c = r["confirmation"] or {}
-    return {"strategy": strategy, "simulations": r["simulations"], "per_stage": r["per_stage"],
+    return {"strategy": strategy, "simulations": r["simulations"], "search": r["search"],
+            "confirmation_runs": r["confirmation_runs"], "per_stage": r["per_stage"],
             "job_status": r["job_status"], "wall_s": round(r["wall_s"], 1), "confirmation": c,
             "within_tolerance": bool(c.get("within_tolerance", False)), "verdict": r["verdict"]}
 
 
 def examples(which: list[str], workers: int, sd: float, initial: int | None, partial: Path | None = None,
-             work: Path | None = None) -> dict:
+             work: Path | None = None, replicates: int | None = None) -> dict:
     """Per example, in one run: the RSM chain as the project is, then the bayesian strategy on the
     factors that chain's response-surface stage used (the project's ranges for them, the same
-    confirmation stage and tolerance), its budget half the RSM's simulations less the confirmation.
+    confirmation stage and tolerance), its budget half the RSM's search simulations (confirmation
+    apart, the same number of piles for both), its centre replicated as often as the RSM design's
+    (``replicates`` overrides).
 
     work: keep each example's two run stores in ``work/<example>/{rsm,bayes}`` (default: a temporary
     folder, removed after): the same command started again resumes from them (a killed run loses only
@@ -301,19 +316,29 @@ def examples(which: list[str], workers: int, sd: float, initial: int | None, par
             rs = rsm["result"].stage("response_surface")
             names = list(rs.summary["factors"]) if rs is not None else EXAMPLES[ex][1]
             project = rsm["result"].project
-            reps = project.stages.confirmation.replicates
-            max_runs = rsm["simulations"] // 2 - reps
+            max_runs = rsm["search"] // 2
             k = len(names)
-            # 3 per parameter, less if that leaves fewer than 2 batches, never fewer than k + 2 (the points
-            # the strategy's surrogate over k parameters needs; k + 1 left rapeseed's first fit short)
-            init = initial if initial is not None else min(3 * k, max(k + 2, max_runs - 2 * workers))
+            centre = (int(np.sum(np.asarray(rs.design.point_type) == "centre"))
+                      if rs is not None and rs.design is not None else 0)
+            n_rep = int(replicates if replicates is not None else centre)
+            # 3 per parameter, less if that leaves fewer than 2 batches, never fewer than k + 2 runs in
+            # all (the strategy's surrogate needs k + 2; k + 1 left rapeseed's first fit short) nor
+            # fewer than k + 1 distinct points beside the centre replicates
+            if initial is not None:
+                init = initial
+            elif n_rep:
+                init = max(k + 1, k + 2 - n_rep, min(3 * k, max_runs - n_rep - 2 * workers))
+            else:
+                init = min(3 * k, max(k + 2, max_runs - 2 * workers))
             given_sd = project.targets[target].sd
             sd_note = (f"target SD {given_sd} from the project" if given_sd is not None else
                        f"target SD {sd} deg ASSUMED (the project gives none)")
             print(f"   RSM: {rsm['simulations']} simulations, {rsm['wall_s']:.0f} s; {rsm['verdict']}", flush=True)
-            print(f"== {ex}: bayesian on {names}, max_runs {max_runs}, initial {init}, batch {workers}, "
-                  f"{sd_note} ...", flush=True)
+            print(f"== {ex}: bayesian on {names}, max_runs {max_runs}, initial {init} + {n_rep} centre "
+                  f"replicates, batch {workers}, {sd_note} ...", flush=True)
             extra = _bayes_extra(target, names, sd, max_runs, init, workers)
+            if n_rep:
+                extra += REPLICATES_EXTRA.format(replicates=n_rep)
             if given_sd is not None:  # the project's own SD stands
                 extra = extra.split("[profiles.quick.strategy]", 1)[1]
                 extra = "\n[profiles.quick.strategy]" + extra
@@ -323,10 +348,14 @@ def examples(which: list[str], workers: int, sd: float, initial: int | None, par
                   flush=True)
         rows = [_row("rsm", rsm), _row("bayesian", bay)]
         rows[1]["bayesian"] = {"parameters": names, "max_runs": max_runs, "initial_runs": init, "batch": workers,
-                               "stopped": sm["stopped"], "posterior": sm["posterior"], "best": sm["best"],
-                               "verdicts": sm["verdicts"]}
-        ok = rows[1]["within_tolerance"] and 2 * rows[1]["simulations"] <= rows[0]["simulations"]
-        out[ex] = {"rows": rows, "target_sd_note": sd_note, "pass": bool(ok)}
+                               "replicates": n_rep, "stopped": sm["stopped"], "posterior": sm["posterior"],
+                               "best": sm["best"], "verdicts": sm["verdicts"], "targets": sm["targets"]}
+        same_conf = rows[0]["confirmation_runs"] == rows[1]["confirmation_runs"]
+        ok = rows[1]["within_tolerance"] and 2 * rows[1]["search"] <= rows[0]["search"] and same_conf
+        out[ex] = {"rows": rows, "target_sd_note": sd_note, "pass": bool(ok),
+                   "counting": "search simulations compared (every job but the confirmation's); confirmation "
+                               "piles apart, the same number for both" + ("" if same_conf else
+                                                                          " -- NOT the same here: no verdict")}
         if partial is not None:  # each example's result is kept as soon as it is known
             partial.write_text(json.dumps(out, indent=1, default=str), encoding="utf-8")
             print(_table({ex: out[ex]}), flush=True)
@@ -334,8 +363,8 @@ def examples(which: list[str], workers: int, sd: float, initial: int | None, par
 
 
 def _table(res: dict) -> str:
-    lines = ["| example | strategy | simulations (per stage) | wall s | confirmation mean ± SD vs target | "
-             "rel. error | tolerance |", "|---|---|---|---|---|---|---|"]
+    lines = ["| example | strategy | search sims (jobs per stage) | confirmation sims | wall s | "
+             "confirmation mean ± SD (n) vs target | rel. error | tolerance |", "|---|---|---|---|---|---|---|---|"]
     for ex, e in res.items():
         for r in e["rows"]:
             c = r["confirmation"]
@@ -343,12 +372,13 @@ def _table(res: dict) -> str:
             conf = (f"{c['mean']:.2f} ± {c['sd']:.2f}° (n {c['n']}) vs {c['target']:.2f}°" if c else "not run")
             rel = f"{c['relative_error_percent']:.2f} %" if c else "-"
             tol = (f"{'within' if c['within_tolerance'] else 'outside'} {c['tolerance_percent']:g} %" if c else "-")
-            lines.append(f"| {ex} | {r['strategy']} | {r['simulations']} ({stages}) | {r['wall_s']:.0f} | {conf} | "
-                         f"{rel} | {tol} |")
+            lines.append(f"| {ex} | {r['strategy']} | {r['search']} ({stages}) | {r['confirmation_runs']} | "
+                         f"{r['wall_s']:.0f} | {conf} | {rel} | {tol} |")
     for ex, e in res.items():
         rsm, bay = e["rows"]
-        lines.append(f"\n{ex}: bayesian within tolerance with <= half the RSM's simulations "
-                     f"({bay['simulations']} vs {rsm['simulations']}, half {rsm['simulations'] / 2:g}; "
+        lines.append(f"\n{ex}: bayesian within tolerance with <= half the RSM's search simulations "
+                     f"({bay['search']} vs {rsm['search']}, half {rsm['search'] / 2:g}; confirmation "
+                     f"{bay['confirmation_runs']} vs {rsm['confirmation_runs']} piles; "
                      f"{'within' if bay['within_tolerance'] else 'outside'} tolerance): "
                      f"**{'PASS' if e['pass'] else 'FAIL'}** ({e['target_sd_note']})")
     return "\n".join(lines)
@@ -374,6 +404,8 @@ def main(argv=None) -> int:
     e.add_argument("--workers", type=int, default=2)
     e.add_argument("--sd", type=float, default=0.6, help="assumed target SD (deg) where the project gives none")
     e.add_argument("--initial", type=int, default=None)
+    e.add_argument("--replicates", type=int, default=None,
+                   help="bayesian centre replicates (default: the RSM design's centre points)")
     e.add_argument("--first", choices=["pakchoi", "rapeseed"], default=None,
                    help="with --example both: run this example first (its result is written as soon as known)")
     e.add_argument("--work", type=Path, default=None,
@@ -389,7 +421,8 @@ def main(argv=None) -> int:
         if a.first:
             which = [a.first] + [w for w in which if w != a.first]
         name = f"bayes_examples_{a.example}.json"
-        res = examples(which, a.workers, a.sd, a.initial, partial=OUT / name, work=a.work)
+        res = examples(which, a.workers, a.sd, a.initial, partial=OUT / name, work=a.work,
+                       replicates=a.replicates)
         (OUT / name).write_text(json.dumps(res, indent=1, default=str), encoding="utf-8")
         print(_table(res))
         return 0
