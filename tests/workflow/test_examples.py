@@ -57,3 +57,13 @@ def test_make_run_example_calibrates_and_confirms_within_its_tolerance(tmp_path)
     assert conf["n"] == 3 and conf["within_tolerance"], conf
     opt = data["stages"]["optimisation"]["summary"]
     assert not opt.get("warnings"), opt["warnings"]  # the target is reachable inside the design
+
+
+def test_rapeseed_quick_confirmation_can_judge_its_tolerance_band():
+    # the 1 500-sphere quick pile scatters 1.9-2.9 deg (SD) from seed to seed (benchmarks/README.md,
+    # "Rapeseed Bayesian with pile noise"); 3 piles gave an SE of ~1.4 deg against a +-1.02 deg band
+    project = config.load(EXAMPLES / "rapeseed" / "project.toml", profile="quick")
+    conf = project.stages.confirmation
+    band = conf.tolerance_percent / 100 * project.targets["angle_silhouette_deg"].value
+    pile_sd = 2.5  # deg, the pooled figure of the 2026-12-15 replicate groups
+    assert pile_sd / conf.replicates ** 0.5 <= 0.6 * band, conf.replicates
