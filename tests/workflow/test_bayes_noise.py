@@ -117,6 +117,10 @@ def test_strategy_replicates_the_centre_and_fits_no_less_noise_than_they_scatter
     assert row["simulation_scatter_sd"] >= sd * (1 - 1e-6)
     with RunStore(res.store_path, readonly=True) as st:  # the replicates are ordinary runs of the store
         assert len(st.stage_jobs("bayesian.main")) == sm["runs_used"]
+    from demcal.report import write_report
+
+    html = write_report(res, tmp_path / "report").read_text()  # the report shows the replicates' SD
+    assert "replicate_sd" in html
 
 
 def test_negative_replicates_are_a_clear_error(tmp_path):
