@@ -6,7 +6,7 @@
 set -u
 here="$(cd "$(dirname "$0")" && pwd)"
 status=0
-for part in seeds powder rebound slide roll; do
+for part in seeds powder rebound roll slide; do  # slide after roll: it takes the roll's a3
     echo "== ${part} =="
     demcal calibrate "${here}/${part}.toml" "$@" || status=1
 done

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import demcal as dc
-from demcal.core.errors import ConfigError
+from demcal.core.errors import ConfigError, SimulationError
 from demcal.experiments import Profile, funnel
 from demcal.experiments import seed_powder as spw
 from demcal.experiments.incline import rollout_distance
@@ -45,16 +45,66 @@ def test_rollout_on_a_powder_faced_plate_matches_the_kink_model():
     assert r.responses["roll_distance_m"] == pytest.approx(model, rel=0.15)
 
 
+def test_roll_out_needs_a_seed_that_rolls():
+    # a straight 7-sphere chain rolls as a sphere does (the kink model of the sphere roll-out);
+    # the side-by-side plane fit of the same seed stops within millimetres through impacts
+    L, W, T = 2.356e-3, 1.390e-3, 1.071e-3
+    pair = dict(restitution=0.246, static_friction=0.776, rolling_friction=0.25)
+    params = spw.LayerRollout(ramp_length=0.03, flat_length=0.12)
+    chain = fit_seed_template(L, W, T, count=7, arrangement="chain").template
+    plane = fit_seed_template(L, W, T, count=7, arrangement="plane").template
+    x = {}
+    for name, tpl in (("chain", chain), ("plane", plane), ("sphere", None)):
+        r = spw.run_layer_rollout(SEED, POWDER, STEEL, seed_powder=pair, powder_wall=PW, seed_wall=SW,
+                                  template=tpl, params=spw.LayerRollout(**{**params.__dict__,
+                                                                          "seed_diameter": 1.505e-3}),
+                                  profile=SOFT)
+        x[name] = r.responses["roll_distance_m"]
+    assert x["chain"] == pytest.approx(x["sphere"], rel=0.05)
+    assert x["plane"] < 0.5 * x["chain"]
+
+
+def test_roll_out_says_when_the_seed_leaves_sideways():
+    # a kidney-bent chain curves away on a frictionless roll: no distance, a clear error
+    tpl = fit_seed_template(2.356e-3, 1.390e-3, 1.071e-3, count=7, outline="kidney", arrangement="chain").template
+    with pytest.raises(SimulationError, match="did not roll straight"):
+        spw.run_layer_rollout(SEED, POWDER, STEEL, seed_powder=dict(restitution=0.246, static_friction=0.776,
+                                                                    rolling_friction=0.0),
+                              powder_wall=PW, seed_wall=SW, template=tpl, params=spw.LayerRollout(flat_length=0.3),
+                              profile=SOFT)
+
+
 def test_clump_seed_slides_on_a_held_powder_layer():
     # the layer is one rigid body in its tray: it must not move while the seed slides off it
     tpl = fit_seed_template(2.356e-3, 1.390e-3, 1.071e-3, count=3).template
     r = spw.run_layer_slide(SEED, POWDER, STEEL, seed_powder=dict(restitution=0.3, static_friction=0.5),
                             powder_wall=PW, seed_wall=SW, template=tpl,
-                            params=spw.LayerSlide(count=1, start_angle=5, tilt_rate=30, settle_time=0.02),
+                            params=spw.LayerSlide(count=1, start_angle=5, tilt_rate=30, settle_time=0.02,
+                                                  layer="grains"),
                             profile=SOFT)
     assert r.ok, r.flags
     assert 5 < r.responses["sliding_angle_deg"] < 60
     assert r.responses["static_friction"] == pytest.approx(math.tan(math.radians(r.responses["sliding_angle_deg"])))
+
+
+def test_seed_on_a_powder_face_slides_at_the_friction_angle():
+    # along the slope, with the rolling resistance on, a flat-lying seed slides at atan(mu_s)
+    tpl = fit_seed_template(2.356e-3, 1.390e-3, 1.071e-3, count=7, outline="kidney").template
+    kw = dict(powder_wall=PW, seed_wall=SW, template=tpl, profile=SOFT)
+    r = spw.run_layer_slide(SEED, POWDER, STEEL, seed_powder=dict(restitution=0.246, static_friction=0.4,
+                                                                  rolling_friction=0.229),
+                            params=spw.LayerSlide(count=2, start_angle=10, tilt_rate=10.0), **kw)
+    assert r.ok, r.flags
+    assert r.responses["sliding_angle_deg"] == pytest.approx(math.degrees(math.atan(0.4)), abs=1.5)
+    # across the slope with no rolling resistance (seed 001's a3 = 0) it tips over at an angle its
+    # shape sets, below atan(mu_s) and the same for any mu_s: a test of shape, not of friction
+    tipped = [spw.run_layer_slide(SEED, POWDER, STEEL, seed_powder=dict(restitution=0.246, static_friction=mu,
+                                                                        rolling_friction=0.0),
+                                  params=spw.LayerSlide(count=1, start_angle=10, tilt_rate=10.0,
+                                                        orientation="across"), **kw).responses["sliding_angle_deg"]
+              for mu in (0.6, 1.0)]
+    assert tipped[0] == pytest.approx(tipped[1], abs=0.5)
+    assert tipped[0] < math.degrees(math.atan(0.6)) - 5
 
 
 def test_funnel_pours_clumps_whole():
@@ -74,6 +124,8 @@ def test_funnel_pours_clumps_whole():
     (spw.BedDrop, {"powder_std": 1e-3}, "BedDrop.powder_std"),
     (spw.LayerSlide, {"count": 0}, "LayerSlide.count"),
     (spw.LayerSlide, {"start_angle": 70.0}, "LayerSlide.start_angle"),
+    (spw.LayerSlide, {"orientation": "diagonal"}, "LayerSlide.orientation"),
+    (spw.LayerSlide, {"layer": "sand"}, "LayerSlide.layer"),
     (spw.LayerRollout, {"ramp_angle": 95.0}, "LayerRollout.ramp_angle"),
     (spw.LayerRollout, {"layer": "sand"}, "LayerRollout.layer"),
 ])

@@ -92,6 +92,27 @@ def test_bad_count_outline_bend():
         fit_seed_template(*ALFALFA, outline="banana")
     with pytest.raises(ConfigError, match="seed.bend"):
         fit_seed_template(*ALFALFA, outline="kidney", bend=1.5)
+    with pytest.raises(ConfigError, match="seed.arrangement"):
+        fit_seed_template(*ALFALFA, arrangement="grid")
+
+
+def test_chain_has_one_sphere_across_and_keeps_the_volume():
+    # a straight chain: centres on the long axis, so the section across it is a circle
+    L, W, T = 2.356e-3, 1.390e-3, 1.071e-3
+    fit = fit_seed_template(L, W, T, count=7, outline="ellipsoid", arrangement="chain")
+    c = fit.template.centres
+    assert np.all(np.abs(c[:, 1:]) < 1e-12)
+    ext = template_extents(fit.template)
+    assert ext[1] == pytest.approx(ext[2], rel=1e-9)  # round section
+    assert T < ext[2] < W  # between thickness and width
+    assert ext[0] == pytest.approx(L, rel=0.03)
+    rows = {q["quantity"]: q for q in shape_report(fit, 1200.0)}
+    assert abs(rows["volume"]["difference_percent"]) < 5
+    assert abs(rows["equivalent diameter (6V/pi)^(1/3)"]["difference_percent"]) < 2
+    # the kidney chain follows the bent centre line: centres off the chord, one sphere across
+    kid = fit_seed_template(L, W, T, count=7, outline="kidney", arrangement="chain")
+    assert np.ptp(kid.template.centres[:, 1]) > 0.05 * W
+    assert kid.arrangement == "chain" and fit_seed_template(L, W, T).arrangement == "plane"
 
 
 def test_powder_scaling_rules():

@@ -1,5 +1,6 @@
 """examples/alfalfa: five project files (seeds, powder, three seed-powder sweeps) load in every profile."""
 
+import re
 import tomllib
 from pathlib import Path
 
@@ -33,3 +34,26 @@ def test_table1_ranges_contain_the_papers_optimum():
     powder = config.load(FOLDER / "powder.toml").parameters
     for name, v in (("B_s", 0.887), ("C_s", 0.319), ("G_s", 0.162)):
         assert powder[name].low < v < powder[name].high
+
+
+def test_roll_part_rolls_a_chain_seed():
+    # the roll-out's seed must roll: a straight chain (README.md: the plane fit stops by impacts)
+    shape = config.load(FOLDER / "roll.toml").experiment.shape
+    assert shape["arrangement"] == "chain" and shape["outline"] == "ellipsoid"
+
+
+@pytest.mark.parametrize("line, key", [('orientation = 5', "experiment.params.orientation"),
+                                       ('orientation = "diagonal"', "orientation"),
+                                       ('arrangement = "grid"', "experiment.shape.arrangement")])
+def test_text_choices_are_checked_on_load(tmp_path, line, key):
+    text = (FOLDER / "slide.toml").read_text()
+    name = line.split()[0]
+    if re.search(rf"^{name} =", text, flags=re.M):  # replace the part's own setting
+        text = re.sub(rf"^{name} =.*$", line, text, count=1, flags=re.M)
+    else:
+        table = "[experiment.shape]" if name == "arrangement" else "[experiment.params]"
+        text = text.replace(table, f"{table}\n{line}", 1)
+    bad = tmp_path / "slide.toml"
+    bad.write_text(text)
+    with pytest.raises(config.ConfigError, match=key):
+        config.load(bad)

@@ -16,8 +16,9 @@ JKR surface energy. Pair values: ``seed_powder`` (the pair these tests calibrate
   at which a seed's centre of mass has moved ``slip_distance`` down the slope
   (``sliding_angle_deg``, mean over ``count`` seeds, each in its own run: a seed that has slid
   leaves its layer). The layer is the lab's powder spread on the inclinometer plate and
-  held there: grains in one rigid monolayer (a clump of jittered hexagonal rows) kept in a low
-  tray, so the layer itself cannot flow or slide, and the seed rubs on powder grains.
+  held there: "plate" (default), a face of the powder material, or "grains", the scaled grains
+  in one rigid monolayer (a clump of jittered hexagonal rows) kept in a low tray, so the layer
+  itself cannot flow or slide and the seed rubs on powder grains.
 * :func:`run_layer_rollout` (Table 10): a seed released on a ramp runs onto a horizontal
   powder layer and stops; ``roll_distance_m`` is from the ramp's foot to where its centre of
   mass rests. Layer "plate" (default): ramp and flat faced with the powder material, the
@@ -49,6 +50,7 @@ from demcal.experiments._common import (
 from demcal.experiments.result import Result, run_replicates
 
 LAYERS = ("plate", "grains")
+ORIENTATIONS = ("along", "across")  # the seed's long axis against the slope of the inclinometer
 
 __all__ = ["LAYERS", "BedDrop", "LayerRollout", "LayerSlide", "powder_carpet", "run_bed_drop", "run_layer_rollout",
            "run_layer_slide"]
@@ -282,7 +284,18 @@ class LayerSlide:
     """Inclinometer with a powder layer (SI; angles in deg, tilt_rate in deg/s). count: seeds
     (independent, mean +- SD); powder_diameter, powder_std: the layer's grains; start_angle,
     max_angle, tilt_rate: the tilt; slip_distance: seed travel (m) that counts as sliding
-    (None: 5 % of the seed's bounding diameter); settle_time: rest before tilting (s)."""
+    (None: 5 % of the seed's bounding diameter); settle_time: rest before tilting (s).
+    orientation: the seed's long axis "along" the slope (default: it can only slide, or tip
+    over its tip at a far steeper tilt) or "across" it (it can roll about its long axis: with
+    the seed-powder rolling friction at 0, as seed 001 sets it for this test, a flat-lying
+    multi-sphere seed then tips over at a tilt set by its shape, not by its static friction).
+    layer: "plate" (default) — the seed slides on a face of the powder material (a fine powder
+    under a seed many times its grain size; the angle is then atan(mu_s) until the seed tips),
+    or "grains" — a rigid monolayer of the scaled grains in a tray. Measured for the alfalfa
+    seed (examples/alfalfa/README.md): on 1.5 and 0.75 mm grains with seed-powder rolling
+    friction 0 the seed tips over the grains at an angle its shape sets (12-14 deg and 38.6 deg
+    along, 31 deg across on 0.75 mm, whatever mu_s from 0.5 to 1.1): such a layer measures the
+    seed's tipping, not its friction."""
 
     count: int = 3
     powder_diameter: float = 1.5e-3
@@ -294,8 +307,14 @@ class LayerSlide:
     slip_distance: float | None = None
     settle_time: float = 0.05
     gravity: float = 9.81
+    orientation: str = "along"
+    layer: str = "plate"
 
     def __post_init__(self):
+        if self.orientation not in ORIENTATIONS:
+            raise bad_value("LayerSlide.orientation", self.orientation, f"one of {ORIENTATIONS}")
+        if self.layer not in LAYERS:
+            raise bad_value("LayerSlide.layer", self.layer, f"one of {LAYERS}")
         _positive("LayerSlide", self, ("powder_diameter", "seed_diameter", "max_angle", "tilt_rate", "settle_time",
                                        "gravity"))
         if int(self.count) != self.count or self.count < 1:
@@ -327,16 +346,26 @@ def _slide_seed(k, tpl, reach, ms, mp, wall, sp, pw, sw, p, rng, threads, time_s
     ends there): the tilt (deg) at which it has slid ``slip_distance``, NaN if not by max_angle."""
     import demcal as dc
 
-    ctpl, lo, hi, d = _layer_scene(p, wall, mp, 5 * 2 * reach, 3 * 2 * reach, rng)
-    props = ctpl.mass_properties(mp.density, resolution=d / 6)
+    grains = p.layer == "grains"
+    if grains:
+        ctpl, lo, hi, d = _layer_scene(p, wall, mp, 5 * 2 * reach, 3 * 2 * reach, rng)
+    else:  # a face of the powder material at z = 0
+        d, hi = p.powder_diameter, np.array([5 * reach, 3 * reach, 0.0])
+        lo = -hi
     scene = dc.Scene(gravity=_gravity(p.gravity, 0.0), domain=[tuple(lo - 0.02), tuple(hi + [0.02, 0.02, 0.03])])
     _pairs(scene, ms, mp, wall, sp, as_interaction("powder_powder", pw), pw, sw)
-    margin = 0.02 * d
-    # the tray: a box as low as half a grain, so the seed rubs on grains, never on its walls
-    scene.add_box(tuple(lo[:2] - margin) + (0.0,), tuple(hi[:2] + margin) + (0.5 * d,), wall, open_faces=("+z",))
-    scene.add_clumps(ctpl, [props.com + [0, 0, 1e-6]], mp, orientations=_principal_quaternion(props))
-    # lying flat (thickness along z), long axis across the slope, random yaw +-15 deg
-    yaw = math.radians(90 + rng.uniform(-15, 15))
+    if grains:
+        props = ctpl.mass_properties(mp.density, resolution=d / 6)
+        margin = 0.02 * d
+        # the tray: a box as low as half a grain, so the seed rubs on grains, never on its walls
+        scene.add_box(tuple(lo[:2] - margin) + (0.0,), tuple(hi[:2] + margin) + (0.5 * d,), wall,
+                      open_faces=("+z",))
+        scene.add_clumps(ctpl, [props.com + [0, 0, 1e-6]], mp, orientations=_principal_quaternion(props))
+    else:
+        scene.add_plane(point=(0, 0, 0), normal=(0, 0, 1), material=mp, name="powder face")
+    sb = 1 if grains else 0  # the seed's body index (body 0 is the layer, if any)
+    # lying flat (thickness along z), long axis along (x, down the slope) or across it, yaw +-15 deg
+    yaw = math.radians((0 if p.orientation == "along" else 90) + rng.uniform(-15, 15))
     q = np.array([[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]])
     pr = tpl.mass_properties(1.0)
     half_t = float(np.max(np.abs(pr.offsets[:, 2]) + pr.radii))
@@ -352,7 +381,7 @@ def _slide_seed(k, tpl, reach, ms, mp, wall, sp, pw, sw, p, rng, threads, time_s
     for i in range(1, n_pre + 1):
         sim.gravity = _gravity(p.gravity, p.start_angle * i / n_pre)
         sim.run(duration=0.01)
-    x0 = float(sim.bodies()["positions"][1, 0])  # body 0 is the layer
+    x0 = float(sim.bodies()["positions"][sb, 0])
     layer0 = sim.bodies()["positions"][0].copy()
     t0, step_deg = sim.time, 0.05
     interval = step_deg / p.tilt_rate
@@ -362,7 +391,7 @@ def _slide_seed(k, tpl, reach, ms, mp, wall, sp, pw, sw, p, rng, threads, time_s
     def check(s) -> bool:
         ang = p.start_angle + p.tilt_rate * (s.time - t0)
         b = s.bodies()["positions"]
-        if len(b) < 2 or b[1, 0] - x0 > slip:
+        if len(b) < sb + 1 or b[sb, 0] - x0 > slip:
             out["angle"] = ang
             return True
         if ang >= p.max_angle:
@@ -372,8 +401,8 @@ def _slide_seed(k, tpl, reach, ms, mp, wall, sp, pw, sw, p, rng, threads, time_s
 
     sim.run(duration=(p.max_angle - p.start_angle) / p.tilt_rate + interval, callback=check,
             callback_interval=interval)
-    moved = float(np.linalg.norm(sim.bodies()["positions"][0] - layer0))
-    return out["angle"], moved, d, ctpl.count, sim
+    moved = float(np.linalg.norm(sim.bodies()["positions"][0] - layer0)) if grains else 0.0
+    return out["angle"], moved, d, ctpl.count if grains else 0, sim
 
 
 def _prepare(seed_material, powder, seed_powder, powder_wall, seed_wall, params, profile, template):
@@ -523,6 +552,8 @@ def _rollout_one(seed_material, powder, wall, *, seed_powder, powder_wall, seed_
 
     def stopped(sm) -> bool:
         bd = sm.bodies()
+        if len(bd["positions"]) <= seed_body:
+            return True  # the seed left the domain (off the layer's side): said below
         x, v = bd["positions"][seed_body], bd["velocities"][seed_body]
         on_flat = x[0] > reach
         quiet[0] = quiet[0] + 1 if (on_flat and np.linalg.norm(v) < p.rest_speed) else 0
@@ -531,6 +562,10 @@ def _rollout_one(seed_material, powder, wall, *, seed_powder, powder_wall, seed_
     sim.run(duration=p.time_max, callback=stopped, callback_interval=0.005)
     watch.lap("run")
     bd = sim.bodies()
+    if len(bd["positions"]) <= seed_body:
+        raise SimulationError(f"roll-out: the seed left the domain at t = {sim.time:.3f} s, more than "
+                              f"{(p.width + 0.05) * 1e3:.0f} mm to the side of the ramp's axis: it did not roll "
+                              "straight (a bent or tumbling seed curves away); no distance can be measured")
     x = float(bd["positions"][seed_body, 0])
     if x > p.flat_length - 2 * reach:
         raise SimulationError(f"roll-out: the seed ran to the end of the {p.flat_length} m powder layer "

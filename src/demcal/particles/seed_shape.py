@@ -8,11 +8,20 @@ kidney-shaped ("reniform in outline with a distinct peripheral notch", USDA ID t
 sativa fact sheet).
 
 The fit (hand-written: no library fits sphere clumps to a solid): ``count`` spheres with centres
-in the seed's mid-plane (z = 0; the seed is symmetric about it) and radii <= T/2 (a larger
-sphere would stick out of the faces) start on the centre line, radii inscribed in the local
-cross-section, and are moved by L-BFGS-B to maximise the intersection over union (IoU) of the
-clump and the outline on 4 096 fixed Sobol points, with the bounding box's relative mismatch
-to L, W, T added as a penalty. The sigmoid-softened membership makes the objective smooth.
+in the seed's mid-plane (z = 0; the seed is symmetric about it) start on the centre line, radii
+inscribed in the local cross-section, and are moved by L-BFGS-B to maximise the intersection
+over union (IoU) of the clump and the outline on 4 096 fixed Sobol points, with the bounding
+box's relative mismatch to L, W, T added as a penalty. The sigmoid-softened membership makes
+the objective smooth. Two arrangements:
+
+* ``"plane"`` (default): centres anywhere in the mid-plane, radii <= T/2 (a larger sphere would
+  stick out of the faces). The closest volume match (alfalfa IoU 0.92), but where W > T the
+  width is made of side-by-side spheres, so the section across the long axis is scalloped: the
+  seed cannot roll about that axis without an impact at every change of supporting sphere.
+* ``"chain"``: centres on the centre line (a straight line, or the kidney's arc), radii up to
+  W/2 — one sphere across, so the section across the long axis is a circle (between T and W
+  wide) and the seed rolls about it as a real, smooth seed does. Less volume match where W and
+  T differ; the choice for tests that measure rolling (the roll-out of seed 001 Table 10).
 :func:`shape_report` compares volume, mass, inertia, equivalent diameter and sphericity of the
 fitted clump with those of the measured outline (the template's mass properties are the
 union-volume voxel integrals of :class:`~demcal.particles.shapes.ClumpTemplate`).
@@ -33,14 +42,16 @@ import numpy as np
 from demcal.core.errors import bad_value
 from demcal.particles.shapes import ClumpTemplate
 
-__all__ = ["OUTLINES", "SHAPE_KEYS", "SeedFit", "check_seed", "fit_seed_template", "outline_inside", "shape_report",
-           "template_extents", "template_from_shape"]
+__all__ = ["ARRANGEMENTS", "OUTLINES", "SHAPE_KEYS", "SeedFit", "check_seed", "fit_seed_template", "outline_inside",
+           "shape_report", "template_extents", "template_from_shape"]
 
 OUTLINES = ("ellipsoid", "kidney")
+ARRANGEMENTS = ("plane", "chain")
 _N_POINTS = 4096  # Sobol points in the fit's bounding box (a power of 2; IoU noise ~1 %)
 
 
-def check_seed(length, width, thickness, count=7, outline="ellipsoid", bend=0.25, *, where="seed"):
+def check_seed(length, width, thickness, count=7, outline="ellipsoid", bend=0.25, *, where="seed",
+               arrangement="plane"):
     """Raise a ConfigError naming ``<where>.<key>`` for a dimension or option that cannot be a seed."""
     vals = {"length": length, "width": width, "thickness": thickness}
     for name, v in vals.items():
@@ -56,6 +67,8 @@ def check_seed(length, width, thickness, count=7, outline="ellipsoid", bend=0.25
         raise bad_value(f"{where}.outline", outline, f"one of {OUTLINES}")
     if not (0 <= bend < 1):
         raise bad_value(f"{where}.bend", bend, "0 <= bend < 1 (sagitta of the centre line / width)")
+    if arrangement not in ARRANGEMENTS:
+        raise bad_value(f"{where}.arrangement", arrangement, f"one of {ARRANGEMENTS}")
 
 
 def _bent_coords(x, y, a, sag):
@@ -127,28 +140,35 @@ class SeedFit:
     measured: tuple[float, float, float]
     outline: str
     bend: float
+    arrangement: str = "plane"
 
 
-def _initial(count, a, b, c, sag, sx, sy, y0):
-    # spheres along the centre line, ends touching the tips, radii inscribed in the section
-    r_end = min(c, b) * 0.9
-    half = max(a - r_end, 0.0)
-    us = np.linspace(-half, half, count) if count > 1 else np.zeros(1)
-    prof = np.sqrt(np.clip(1 - (us / a) ** 2, 0.05, 1.0))
-    r = np.minimum(c * prof, b * prof)
-    if count > 1:
-        r[0] = r[-1] = r_end
+def _centre_line(us, a, sag, sx, sy, y0):
+    """(x, y) of the points at arc length ``us`` along the outline's centre line (final frame)."""
     if sag > 0:
         rc = (a * a + sag * sag) / (2 * sag)
         phi = us / rc
         x, y = rc * np.sin(phi), (sag - rc) + rc * np.cos(phi)
     else:
         x, y = us, np.zeros_like(us)
-    return np.concatenate([x * sx, (y + y0) * sy, np.maximum(r, 0.05 * c)])
+    return x * sx, (y + y0) * sy
+
+
+def _initial(count, a, b, c, sag, sx, sy, y0, r_section):
+    # spheres along the centre line, ends touching the tips, radii inscribed in the section
+    r_end = r_section * 0.9
+    half = max(a - r_end, 0.0)
+    us = np.linspace(-half, half, count) if count > 1 else np.zeros(1)
+    prof = np.sqrt(np.clip(1 - (us / a) ** 2, 0.05, 1.0))
+    r = r_section * prof
+    if count > 1:
+        r[0] = r[-1] = r_end
+    x, y = _centre_line(us, a, sag, sx, sy, y0)
+    return us, x, y, np.maximum(r, 0.05 * c)
 
 
 @functools.lru_cache(maxsize=32)
-def _fit(length, width, thickness, count, outline, bend):
+def _fit(length, width, thickness, count, outline, bend, arrangement="plane"):
     from scipy.optimize import minimize
     from scipy.stats import qmc
 
@@ -156,11 +176,17 @@ def _fit(length, width, thickness, count, outline, bend):
     lo = np.array([-0.55 * length, -0.55 * width, -0.55 * thickness])
     pts = lo + qmc.Sobol(3, seed=7).random(_N_POINTS) * (-2 * lo)
     target = outline_inside(pts, length, width, thickness, outline=outline, bend=bend).astype(float)
-    x0 = _initial(count, a, b, c, sag, sx, sy, y0)
+    chain = arrangement == "chain"
+    # a chain's one sphere across starts at the section's area-equivalent radius sqrt(b c)
+    us0, xi, yi, ri = _initial(count, a, b, c, sag, sx, sy, y0, math.sqrt(b * c) if chain else min(b, c))
+    x0 = np.concatenate([us0, ri]) if chain else np.concatenate([xi, yi, ri])
     tau = 0.02 * thickness  # softening width of the sphere surfaces
     meas = np.array([length, width, thickness])
 
     def unpack(v):
+        if chain:  # centres on the centre line: arc length and radius per sphere
+            x, y = _centre_line(v[:count], a, sag, sx, sy, y0)
+            return x, y, v[count:]
         return v[:count], v[count:2 * count], v[2 * count:]
 
     def objective(v):
@@ -173,11 +199,15 @@ def _fit(length, width, thickness, count, outline, bend):
         ext = np.array([np.max(x + r) - np.min(x - r), np.max(y + r) - np.min(y - r), 2 * np.max(r)])
         return 1 - inter / union + float(np.sum(((ext - meas) / meas) ** 2))
 
-    bounds = ([(-length / 2, length / 2)] * count + [(-width / 2, width / 2)] * count
-              + [(0.05 * thickness / 2, thickness / 2)] * count)
+    if chain:
+        bounds = [(-a, a)] * count + [(0.05 * thickness / 2, width / 2)] * count
+    else:
+        bounds = ([(-length / 2, length / 2)] * count + [(-width / 2, width / 2)] * count
+                  + [(0.05 * thickness / 2, thickness / 2)] * count)
     res = minimize(objective, x0, method="L-BFGS-B", bounds=bounds, options={"maxiter": 200})
     x, y, r = unpack(res.x)
-    tpl = ClumpTemplate(np.column_stack([x, y, np.zeros(count)]), r, name=f"{outline} seed, {count} spheres")
+    tpl = ClumpTemplate(np.column_stack([x, y, np.zeros(count)]), r,
+                        name=f"{outline} seed, {count} spheres" + (" in a chain" if chain else ""))
     inside = np.zeros(len(pts), bool)
     for ci, ri in zip(tpl.centres, tpl.radii, strict=True):
         inside |= np.sum((pts - ci) ** 2, axis=1) <= ri * ri
@@ -187,7 +217,7 @@ def _fit(length, width, thickness, count, outline, bend):
 
 
 def fit_seed_template(length: float, width: float, thickness: float, *, count: int = 7,
-                      outline: str = "ellipsoid", bend: float = 0.25) -> SeedFit:
+                      outline: str = "ellipsoid", bend: float = 0.25, arrangement: str = "plane") -> SeedFit:
     """Fit ``count`` spheres to a seed of measured ``length`` >= ``width`` >= ``thickness`` (m).
 
     The template's x axis is the length, y the width, z the thickness (its principal frame is
@@ -197,11 +227,11 @@ def fit_seed_template(length: float, width: float, thickness: float, *, count: i
     >>> [round(e / m, 1) for e, m in zip(f.extents, f.measured)]
     [1.0, 1.0, 1.0]
     """
-    check_seed(length, width, thickness, count, outline, bend)
-    tpl, iou = _fit(float(length), float(width), float(thickness), int(count), outline, float(bend))
+    check_seed(length, width, thickness, count, outline, bend, arrangement=arrangement)
+    tpl, iou = _fit(float(length), float(width), float(thickness), int(count), outline, float(bend), arrangement)
     ext = template_extents(tpl)
     return SeedFit(tpl, iou, tuple(float(e) for e in ext), (float(length), float(width), float(thickness)),
-                   outline, float(bend))
+                   outline, float(bend), arrangement)
 
 
 def _ellipsoid_area(a, b, c, p=1.6075):
@@ -285,7 +315,7 @@ def shape_report(fit: SeedFit, density: float) -> list[dict]:
 
 #: Keys of a project file's ``[experiment.shape]`` table and their dimensions.
 SHAPE_KEYS = {"length": "length", "width": "length", "thickness": "length", "spheres": "count",
-              "outline": "text", "bend": "dimensionless"}
+              "outline": "text", "bend": "dimensionless", "arrangement": "text"}
 
 
 def template_from_shape(shape: dict | None):
@@ -297,4 +327,5 @@ def template_from_shape(shape: dict | None):
     if not shape:
         return None
     return fit_seed_template(shape["length"], shape["width"], shape["thickness"], count=int(shape.get("spheres", 7)),
-                             outline=shape.get("outline", "ellipsoid"), bend=float(shape.get("bend", 0.25))).template
+                             outline=shape.get("outline", "ellipsoid"), bend=float(shape.get("bend", 0.25)),
+                             arrangement=shape.get("arrangement", "plane")).template

@@ -229,6 +229,10 @@ def _check_project(p: Project) -> None:
         for k, v in raw.items():
             if k not in fields:
                 raise _KeyError(f"experiment.{sec}.{k}", v, f"one of the keys {sorted(fields)}")
+            if fields[k] == "text":  # a choice: the experiment's own record checks it (below)
+                if not isinstance(v, str):
+                    raise _KeyError(f"experiment.{sec}.{k}", v, "a text (a quoted choice)")
+                continue
             if v is None or fields[k] == "count":
                 if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
                     raise _KeyError(f"experiment.{sec}.{k}", v, "an integer >= 1")
@@ -364,7 +368,7 @@ def _check_fixed_values(p: Project) -> None:
 def _check_shape(p: Project) -> None:
     """``[experiment.shape]``: the measured seed (L >= W >= T with units, spheres, outline, bend),
     converted to SI in place and checked as the template fit would check it."""
-    from demcal.particles.seed_shape import OUTLINES, SHAPE_KEYS, check_seed
+    from demcal.particles.seed_shape import ARRANGEMENTS, OUTLINES, SHAPE_KEYS, check_seed
 
     raw = p.experiment.shape
     if not raw:
@@ -384,8 +388,9 @@ def _check_shape(p: Project) -> None:
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise _KeyError(where, v, "an integer >= 1")
         elif dim == "text":
-            if v not in OUTLINES:
-                raise _KeyError(where, v, f"one of {', '.join(repr(o) for o in OUTLINES)}")
+            allowed = ARRANGEMENTS if k == "arrangement" else OUTLINES
+            if v not in allowed:
+                raise _KeyError(where, v, f"one of {', '.join(repr(o) for o in allowed)}")
         else:
             raw[k] = _conv(v, dim, where)
     for k in ("length", "width", "thickness"):
@@ -394,7 +399,8 @@ def _check_shape(p: Project) -> None:
                             "length, width and thickness")
     try:
         check_seed(raw["length"], raw["width"], raw["thickness"], raw.get("spheres", 7),
-                   raw.get("outline", "ellipsoid"), raw.get("bend", 0.25), where="experiment.shape")
+                   raw.get("outline", "ellipsoid"), raw.get("bend", 0.25), where="experiment.shape",
+                   arrangement=raw.get("arrangement", "plane"))
     except ConfigError as exc:
         raise _Said(str(exc)) from None
 

@@ -508,7 +508,7 @@ register_experiment(ExperimentKind(
     # tilt_rate: deg/s as a plain number (the unit table has no rate)
     settings={"count": "count", "powder_diameter": "length", "powder_std": "length", "seed_diameter": "length",
               "start_angle": "angle", "max_angle": "angle", "slip_distance": "length", "settle_time": "time",
-              "tilt_rate": "dimensionless"},
+              "tilt_rate": "dimensionless", "orientation": "text", "layer": "text"},
     responses={"sliding_angle_deg": "angle", "static_friction": "dimensionless"},
     materials=_SEED_POWDER_MATERIALS, interactions=_LAYER_PAIRS,
     profile_fields={"stiffness_factor": "dimensionless"},
@@ -521,7 +521,7 @@ register_experiment(ExperimentKind(
     parameters=_material_paths(_SEED_POWDER_MATERIALS, _LAYER_PAIRS),
     settings={"ramp_length": "length", "ramp_angle": "angle", "flat_length": "length", "width": "length",
               "powder_diameter": "length", "powder_std": "length", "seed_diameter": "length",
-              "tile_length": "length", "rest_speed": "speed", "time_max": "time"},
+              "tile_length": "length", "rest_speed": "speed", "time_max": "time", "layer": "text"},
     responses={"roll_distance_m": "length"},
     materials=_SEED_POWDER_MATERIALS, interactions=_LAYER_PAIRS,
     profile_fields={"stiffness_factor": "dimensionless"},
