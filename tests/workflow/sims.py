@@ -14,6 +14,12 @@ def raises(values):
     return {"angle_deg": 20.0 + 10.0 * values["mu_s"]}
 
 
+def curved(values):
+    """A response higher at the centre than at the corners: 25 + 2 x + z - 4 x^2 (coded x, z)."""
+    x, z = (values["mu_s"] - 0.5) / 0.3, (values["mu_r"] - 0.07) / 0.05  # the test ranges 0.2-0.8, 0.02-0.12
+    return {"angle_deg": 25.0 + 2.0 * x + z - 4.0 * x * x}
+
+
 def not_a_dict(values):
     return [1.0]
 

@@ -103,3 +103,41 @@ def test_command_kind_with_unknown_placeholder_fails_with_the_allowed_names(tmp_
         calibrate(proj, executor=SerialExecutor())
     with open_store(proj) as s:
         assert s.counts() == {"failed": 10}
+
+
+def test_steepest_path_direction_is_judged_at_the_centre_points(tmp_path):
+    # corners average 21 deg, the centre reads 25 deg, the target is 23 deg: the path must go down
+    # (bug fixed 2026-12-23: the mean of all screening runs sent it up, away from the target)
+    text = BASE.split("[targets.angle_deg]")[0].replace("{kind}", "python:tests.workflow.sims:curved")
+    text += """
+[targets.angle_deg]
+value = 23.0
+sd = 0.5
+
+[stages.screening]
+enabled = true
+centre_points = 1
+min_factors = 2
+max_factors = 2
+
+[stages.steepest]
+enabled = true
+steps = 3
+key_step = 0.5
+
+[stages.response_surface]
+enabled = false
+[stages.optimisation]
+enabled = false
+[stages.confirmation]
+enabled = false
+"""
+    p = tmp_path / "q.toml"
+    p.write_text(text, encoding="utf-8")
+    res = calibrate(load(p), executor=SerialExecutor())
+    scr, st = res.stage("screening"), res.stage("steepest")
+    assert scr.summary["mean"] < 23.0 < scr.summary["centre_mean"] == pytest.approx(25.0)
+    assert scr.summary["centre_runs"] == 1
+    assert st.summary["how"].startswith("descent")
+    mus = st.table["mus"].to_numpy(float)
+    assert mus[-1] < mus[0]

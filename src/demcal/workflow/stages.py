@@ -145,9 +145,16 @@ def screening(ctx) -> StageResult:
     if cfg.max_factors is not None:
         chosen = chosen[: cfg.max_factors]
     coefs = dict(zip(sr.effects["Term"], map(float, sr.effects["Coefficient"]), strict=True))
+    # The path starts at the centre, so its direction (ascent or descent) is judged on the response
+    # measured there: the centre points where the design has them. The mean of all runs is the
+    # first-order intercept, off by any curvature (Pak Choi quick, 2026-12-23: 12 PB runs averaged
+    # 24.08 deg, the centre point read 26.23 deg, the target 24.3 deg: the mean sent the path up).
+    y = table[resp].to_numpy(float)
+    at_centre = np.array([t == "centre" for t in design.point_type])
+    centre_mean = float(y[at_centre].mean()) if at_centre.any() else float(y.mean())
     summary = {"factors": names, "chosen": chosen, "alpha": cfg.alpha, "response": resp,
-               "coefficients": coefs, "centre_mean": float(table[resp].mean()),
-               "effects": sr.to_dict()}
+               "coefficients": coefs, "centre_mean": centre_mean, "mean": float(y.mean()),
+               "centre_runs": int(at_centre.sum()), "effects": sr.to_dict()}
     return StageResult("screening", True, table, design, summary, {"screening": sr})
 
 
@@ -173,7 +180,10 @@ def steepest(ctx, prev: dict) -> StageResult:
         up = scr.summary["centre_mean"] < target
         path = path_from_model(_space(ctx, names), coefs, key=key, key_step=cfg.key_step,
                                n_steps=cfg.steps, maximise=up)
-        how = f"{'ascent' if up else 'descent'} from the screening model, key factor {key}"
+        at = (f"the centre points' {scr.summary['centre_mean']:.4g}" if scr.summary.get("centre_runs")
+              else f"the runs' mean {scr.summary['centre_mean']:.4g}")
+        how = (f"{'ascent' if up else 'descent'} from the screening model, key factor {key} "
+               f"({at} {'below' if up else 'above'} the target {target:.4g})")
     for n in names:  # the path may leave a parameter's allowed range: stop it at the bound
         par = ctx.project.parameters[n]
         path[n] = path[n].clip(par.low, par.high)
