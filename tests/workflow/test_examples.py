@@ -67,3 +67,12 @@ def test_rapeseed_quick_confirmation_can_judge_its_tolerance_band():
     band = conf.tolerance_percent / 100 * project.targets["angle_silhouette_deg"].value
     pile_sd = 2.5  # deg, the pooled figure of the 2026-12-15 replicate groups
     assert pile_sd / conf.replicates ** 0.5 <= 0.6 * band, conf.replicates
+
+
+def test_pakchoi_quick_confirmation_can_judge_its_tolerance_band():
+    # the quick funnel pile scatters 1.43 deg (SD, 5 centre replicates, 2026-12-23): 2 piles gave an
+    # SE of 1.0 deg against a +-1.22 deg band; the same rule as the rapeseed pile
+    project = config.load(EXAMPLES / "pakchoi" / "project.toml", profile="quick")
+    conf = project.stages.confirmation
+    band = conf.tolerance_percent / 100 * project.targets["angle_silhouette_deg"].value
+    assert 1.43 / conf.replicates ** 0.5 <= 0.6 * band, conf.replicates
