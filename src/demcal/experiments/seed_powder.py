@@ -382,7 +382,7 @@ def _slide_seed(k, tpl, reach, ms, mp, wall, sp, pw, sw, p, rng, threads, time_s
         sim.gravity = _gravity(p.gravity, p.start_angle * i / n_pre)
         sim.run(duration=0.01)
     x0 = float(sim.bodies()["positions"][sb, 0])
-    layer0 = sim.bodies()["positions"][0].copy()
+    layer0 = sim.bodies()["positions"][0].copy() if grains else None
     t0, step_deg = sim.time, 0.05
     interval = step_deg / p.tilt_rate
     slip = p.slip_distance if p.slip_distance is not None else 0.05 * 2 * reach
@@ -563,7 +563,7 @@ def _rollout_one(seed_material, powder, wall, *, seed_powder, powder_wall, seed_
     watch.lap("run")
     bd = sim.bodies()
     if len(bd["positions"]) <= seed_body:
-        raise SimulationError(f"roll-out: the seed left the domain at t = {sim.time:.3f} s, more than "
+        raise SimulationError(f"roll-out: the seed left the domain by t = {sim.time:.3f} s, more than "
                               f"{(p.width + 0.05) * 1e3:.0f} mm to the side of the ramp's axis: it did not roll "
                               "straight (a bent or tumbling seed curves away); no distance can be measured")
     x = float(bd["positions"][seed_body, 0])

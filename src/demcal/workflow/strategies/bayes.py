@@ -443,8 +443,9 @@ class BayesianStrategy(Strategy):
         for t in tests:
             for resp, (value, sd) in t.targets.items():
                 cols, X, y = data[(t.name, resp)]
-                rep_var, _dof = sg.replicate_variance(X, y)
-                gp = sg.ResponseGP().fit(X, y, seed=seed, noise_floor_var=rep_var if _dof else None)
+                rep_var, dof = sg.replicate_variance(X, y)
+                gp = sg.ResponseGP().fit(X, y, seed=seed, noise_floor_var=rep_var if dof else None,
+                                         noise_floor_dof=dof)
                 models.append(sg.Model(f"{t.name}:{resp}", gp, cols, value, sd))
         samples, logp = sg.sample_posterior(models, len(names), seed=seed, walkers=s.walkers, steps=s.steps,
                                             burn=s.steps // 3)
@@ -504,7 +505,7 @@ class BayesianStrategy(Strategy):
                                    "simulation_scatter_sd": float(np.sqrt(m.gp.noise_var)),
                                    "replicate_sd": (None if m.gp.noise_floor_var is None
                                                     else float(np.sqrt(m.gp.noise_floor_var))),
-                                   "replicate_dof": int(sg.replicate_variance(m.gp.X, m.gp.y)[1]),
+                                   "replicate_dof": m.gp.noise_floor_dof,
                                    "runs_in_fit": int(len(m.gp.y))}
         table = self._table(ctx, tests, rows, names, iters)
         runs_used = int(len(rows) * len(tests))

@@ -71,14 +71,16 @@ class ResponseGP:
         self.restarts = restarts
         self.gp = None
         self.noise_floor_var = None
+        self.noise_floor_dof = 0
 
     def fit(self, X: np.ndarray, y: np.ndarray, *, seed: int = 0,
-            noise_floor_var: float | None = None) -> ResponseGP:
+            noise_floor_var: float | None = None, noise_floor_dof: int = 0) -> ResponseGP:
         """Fit to coded ``X`` (n, d) and ``y`` (n,).
 
         noise_floor_var: the least run-to-run variance (response unit²) the white-noise term may take,
         e.g. the replicates' pooled variance (:func:`replicate_variance`); None or not > 0: the term
-        is free in (1e-8, 1) x var(y), as it always was.
+        is free in (1e-8, 1) x var(y), as it always was. noise_floor_dof: its degrees of freedom,
+        kept for the report.
         """
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.gaussian_process import GaussianProcessRegressor
@@ -96,6 +98,7 @@ class ResponseGP:
             bounds = (floor, max(1.0, 10.0 * floor))
             noise0 = min(max(noise0, floor), bounds[1])
             self.noise_floor_var = float(noise_floor_var)
+            self.noise_floor_dof = int(noise_floor_dof)
         kernel = (ConstantKernel(1.0, (1e-3, 1e3)) * Matern(np.ones(d), (5e-2, 1e2), nu=2.5)
                   + WhiteKernel(noise0, bounds))
         gp = GaussianProcessRegressor(kernel, normalize_y=True, n_restarts_optimizer=self.restarts,
