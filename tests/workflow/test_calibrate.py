@@ -1,5 +1,7 @@
 """The whole chain on the analytic stand-in: stages, resume without reruns, failures, executors."""
 
+import math
+
 import pytest
 
 from demcal.workflow import DaskExecutor, LocalExecutor, SerialExecutor, WorkflowError, calibrate, load, open_store
@@ -48,6 +50,7 @@ def test_box_behnken_to_confirmation_and_resume_reruns_nothing(write_project):
     assert opt["predictions"]["angle_deg"] == pytest.approx(20.41, abs=0.01)
     conf = res.stage("confirmation").summary["responses"]["angle_deg"]
     assert conf["n"] == 2 and conf["relative_error_percent"] < 2 and conf["within_tolerance"]
+    assert math.isfinite(conf["ci95"]) and conf["replicates_for_tolerance"] is not None
     assert ex.submitted == 15 + 2
     again = Counting()
     res2 = calibrate(project, executor=again)

@@ -141,3 +141,38 @@ enabled = false
     assert st.summary["how"].startswith("descent")
     mus = st.table["mus"].to_numpy(float)
     assert mus[-1] < mus[0]
+
+
+def test_steepest_factor_stopped_at_its_bound_keeps_its_screening_range(tmp_path):
+    # mus climbs 0.5 -> 0.78 -> 0.8 (bound) -> 0.8: the best step's neighbours leave it 0.78-0.8, 7 % of a
+    # step, and a surface on that sliver cannot see mus (bug fixed 2026-12-23: alfalfa powder D_s got
+    # 0.05-0.0511 of 0.05-0.25); mur moves freely and keeps its neighbours 0.05-0.09
+    text = BASE.split("[targets.angle_deg]")[0].replace("{kind}", "python:tests.workflow.sims:raises")
+    text += """
+[targets.angle_deg]
+value = 28.0
+sd = 0.5
+
+[stages.steepest]
+enabled = true
+steps = 4
+factors = ["mus", "mur"]
+start = { mus = 0.5, mur = 0.03 }
+step = { mus = 0.28, mur = 0.02 }
+
+[stages.response_surface]
+enabled = false
+[stages.optimisation]
+enabled = false
+[stages.confirmation]
+enabled = false
+"""
+    p = tmp_path / "q.toml"
+    p.write_text(text, encoding="utf-8")
+    st = calibrate(load(p), executor=SerialExecutor()).stage("steepest")
+    assert st.summary["best_step"] == 3
+    assert st.table["mus"].tolist() == pytest.approx([0.5, 0.78, 0.8, 0.8])
+    assert set(st.summary["ranges"]) == {"mur"}
+    assert st.summary["ranges"]["mur"] == pytest.approx((0.05, 0.09))
+    why = st.summary["screening_ranges_kept"]["mus"]
+    assert "0.78 to 0.8" in why and "7% of a step" in why and "screening range 0.2 to 0.8" in why

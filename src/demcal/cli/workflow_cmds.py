@@ -189,6 +189,8 @@ def _units(proj) -> dict[str, str]:
 
 
 def _summary(result, console) -> None:
+    from demcal.workflow.stages import confirmation_sharpness
+
     _strategy_progress(result, console)
     opt, conf = result.stage("optimisation"), result.stage("confirmation")
     units = _units(result.project)
@@ -196,6 +198,10 @@ def _summary(result, console) -> None:
     def q(name, v, fmt=".4g"):
         return f"{v:{fmt}} {units.get(name, '')}".rstrip()
 
+    st = result.stage("steepest")
+    if st is not None and st.complete:
+        for n, why in st.summary.get("screening_ranges_kept", {}).items():
+            console.print(f"[yellow]warning: steepest: {n}: {why}[/]", soft_wrap=True)
     if opt is not None and opt.complete:
         console.print("optimum: " + ", ".join(f"{k} = {q(k, v)}" for k, v in opt.summary["settings"].items()),
                       soft_wrap=True)
@@ -207,6 +213,9 @@ def _summary(result, console) -> None:
             console.print(f"confirmation {resp}: {q(resp, r['mean'])} (sd {q(resp, r['sd'], '.3g')}, n {r['n']}) "
                           f"vs target {q(resp, r['target'])}: relative error {r['relative_error_percent']:.2f} % "
                           f"— {mark} {conf.summary['tolerance_percent']} %", soft_wrap=True)
+            line = confirmation_sharpness(resp, r, conf.summary["tolerance_percent"], units.get(resp, ""))
+            if line:
+                console.print(f"[yellow]note: {line}[/]", soft_wrap=True)
     val = result.stage("validation")
     if val is not None and val.complete:  # seed metering: simulated vs bench per speed (metering helper)
         for r in val.summary["rows"]:

@@ -33,6 +33,7 @@ from demcal.report import figures as fg
 from demcal.report.bayes import bayes_html, bayes_json
 from demcal.workflow.calibrate import response_unit
 from demcal.workflow.plan import base_experiment
+from demcal.workflow.stages import confirmation_sharpness
 
 __all__ = ["write_report"]
 
@@ -196,6 +197,8 @@ def _stage_html(s, project, prev: dict) -> str:
         ranges = "; ".join(f"{n} {a:.4g} to {b:.4g} {units.get(n, '–')}" for n, (a, b) in sm["ranges"].items())
         parts.append(f"<p>Path: {_e(sm['how'])}. Best step {sm['best_step']}; next ranges: "
                      f"{_e(ranges)} (as {sm['levels']} levels).</p>")
+        for n, why in sm.get("screening_ranges_kept", {}).items():
+            parts.append(f"<p class='warn'>{_e(n)}: {_e(why)}.</p>")
         unit = units.get(sm["response"], "")
         parts.append(_img(fg.steepest_figure(s.table, sm["response"], sm["target"], unit=unit),
                           f"Steepest path: measured {sm['response']} [{unit}] of each step (the values of the "
@@ -238,6 +241,10 @@ def _stage_html(s, project, prev: dict) -> str:
         parts.append(f"<p>{len(s.table)} replicate run(s) at the optimum; tolerance "
                      f"{sm['tolerance_percent']} % (relative error of the mean to the target).</p>"
                      + _table(rows, units={"relative_error_percent": "%"}))
+        for k, v in sm["responses"].items():
+            line = confirmation_sharpness(k, v, sm["tolerance_percent"], units.get(k, ""))
+            if line:
+                parts.append(f"<p class='warn'>{_e(line)}</p>")
         pics = [p for p in sm.get("pictures", []) if Path(p).exists()]
         for i, row in enumerate(s.table.itertuples(index=False), start=1):
             r = pd.Series(row._asdict())

@@ -11,7 +11,8 @@ Rules (the papers' practice, made explicit):
   with the largest remaining |effects|, more than ``max_factors`` are cut to the largest;
 * steepest ascent climbs from the screening centre along the first-order model's gradient
   towards the target (ascent when the centre is below it), or along a path given by hand;
-  the step with the smallest relative error and its neighbours become the next ranges;
+  the step with the smallest relative error and its neighbours become the next ranges (a factor
+  the bounds stopped there, left under half a step of range, keeps its screening range);
 * the response surface is fitted on the runs with a finite response; failed or unmeasured
   runs are listed, not silently dropped;
 * optimisation hits every target with a Derringer target goal (limits: the observed range
@@ -38,6 +39,8 @@ __all__ = ["STAGES", "StageResult", "WorkflowError", "confirmation", "optimisati
 STAGES = ("screening", "steepest", "response_surface", "optimisation", "confirmation")
 #: Seed offsets: each stage's runs get their own seeds (design centre replicates differ,
 #: confirmation replicates are new piles, not repeats of design runs).
+# A neighbour range under half a step means the bounds stopped the factor: it keeps its screening range.
+MIN_RANGE_STEPS = 0.5
 _SEED_OFFSET = {"screening": 0, "steepest": 1000, "response_surface": 2000, "confirmation": 10000}
 
 
@@ -214,6 +217,8 @@ def steepest(ctx, prev: dict) -> StageResult:
               else f"the runs' mean {scr.summary['centre_mean']:.4g}")
         how = (f"{'ascent' if up else 'descent'} from the screening model, key factor {key} "
                f"({at} {'below' if up else 'above'} the target {target:.4g})")
+    # one step of each factor, before the bounds stop it (the path moves by equal steps)
+    step_of = {n: abs(float(path[n].iloc[1] - path[n].iloc[0])) if len(path) > 1 else 0.0 for n in names}
     for n in names:  # the path may leave a parameter's allowed range: stop it at the bound
         par = ctx.project.parameters[n]
         path[n] = path[n].clip(par.low, par.high)
@@ -228,13 +233,23 @@ def steepest(ctx, prev: dict) -> StageResult:
         _finite(table, resp, "steepest", 1)
     b = int(np.argmin(err))
     lo_i, hi_i = max(b - 1, 0), min(b + 1, len(rows) - 1)
-    ranges = {}
+    # The next ranges are the best step's neighbours. A factor that the bounds stopped there can
+    # be left a sliver of a range (alfalfa powder, 2026-12-23: D_s 0.05-0.0511 of 0.05-0.25, 0.5 %
+    # of its range and 4 % of a step), on which the surface cannot tell its effect from the noise
+    # and the optimum sits where the sliver is: such a factor, like one that does not move along
+    # the path, keeps its screening range, and the summary says so.
+    ranges, kept = {}, {}
     for n in names:
         a, c = sorted((rows[lo_i][n], rows[hi_i][n]))
-        if c > a:
+        if c > a and c - a >= MIN_RANGE_STEPS * step_of[n]:
             ranges[n] = (a, c)
+        elif step_of[n] > 0:
+            par = ctx.project.parameters[n]
+            kept[n] = (f"its neighbours on the path span {a:.4g} to {c:.4g}, "
+                       f"{(c - a) / step_of[n]:.0%} of a step ({step_of[n]:.4g}): the path stopped at "
+                       f"its bound, so it keeps its screening range {par.low:.4g} to {par.high:.4g}")
     summary = {"factors": names, "how": how, "best_step": b + 1, "ranges": ranges,
-               "levels": cfg.levels, "target": target, "response": resp}
+               "screening_ranges_kept": kept, "levels": cfg.levels, "target": target, "response": resp}
     return StageResult("steepest", True, table, None, summary, {"path": path})
 
 
@@ -371,6 +386,45 @@ def optimum_warnings(space, solutions: list[dict], *, fixed: dict | None = None)
     return out
 
 
+def _mean_interval(sd: float, n: int, tolerance: float, n_max: int = 200) -> tuple[float, int | None]:
+    """Half-width of the mean's 95 % interval (Student t), and the replicates whose interval is
+    within ``tolerance`` at this scatter (None: more than ``n_max``, or no scatter measured).
+
+    A confirmation judged on its mean is only as sharp as that mean: piles that scatter 5 deg
+    need about 25 replicates before a 2 deg tolerance can be told from luck.
+
+    >>> _mean_interval(5.0, 2, 2.0)[1]
+    27
+    """
+    from scipy.stats import t as student_t
+
+    if n < 2 or not math.isfinite(sd):
+        return math.nan, None
+    ci = float(student_t.ppf(0.975, n - 1) * sd / math.sqrt(n))
+    need = next((k for k in range(2, n_max + 1) if student_t.ppf(0.975, k - 1) * sd / math.sqrt(k) <= tolerance),
+                None)
+    return ci, need
+
+
+def confirmation_sharpness(resp: str, r: dict, tolerance_percent: float, unit: str = "") -> str | None:
+    """A sentence where a confirmation mean's 95 % interval is wider than the tolerance, else None.
+
+    ``r`` is one of the confirmation summary's ``responses``.
+
+    >>> r = {"ci95": 4.5, "n": 8, "target": 40.0, "replicates_for_tolerance": 29}
+    >>> confirmation_sharpness("angle_deg", r, 5, "deg").split(": ", 1)[1]  # doctest: +ELLIPSIS
+    'the mean of 8 replicates is known to ±4.5 deg (95 %), wider than the 5 % tolerance (±2 deg): ...29 replicates...'
+    """
+    tol = tolerance_percent / 100 * abs(r["target"])
+    ci = r.get("ci95")
+    if ci is None or not math.isfinite(ci) or ci <= tol:
+        return None
+    need = r.get("replicates_for_tolerance")
+    more = f"{need} replicates are needed" if need else "no practical number of replicates is enough"
+    return (f"{resp}: the mean of {r['n']} replicates is known to ±{ci:.3g} {unit} (95 %), wider than the "
+            f"{tolerance_percent:g} % tolerance (±{tol:.3g} {unit}): at this scatter {more} to tell a pass from luck.")
+
+
 def confirmation(ctx, prev: dict) -> StageResult:
     cfg = ctx.project.stages.confirmation
     opt = prev.get("optimisation")
@@ -389,7 +443,9 @@ def confirmation(ctx, prev: dict) -> StageResult:
         sd = float(v.std(ddof=1)) if v.size > 1 else math.nan
         rel = abs(mean - t.value) / abs(t.value) * 100 if v.size and t.value else math.nan
         table[f"{resp}_relative_error_percent"] = abs(table[resp] - t.value) / abs(t.value) * 100
+        ci, need = _mean_interval(sd, v.size, cfg.tolerance_percent / 100 * abs(t.value))
         rows[resp] = {"target": t.value, "target_sd": t.sd, "mean": mean, "sd": sd, "n": int(v.size),
+                      "ci95": ci, "replicates_for_tolerance": need,
                       "predicted": opt.summary["predictions"].get(resp),
                       "relative_error_percent": rel,
                       "within_tolerance": bool(rel <= cfg.tolerance_percent) if v.size else False}
