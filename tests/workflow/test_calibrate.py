@@ -241,3 +241,21 @@ def test_a_stage_short_of_runs_names_what_was_lost_not_the_first_flag():
                                     + "); 1211 particles (100 %) fell off the 30 mm base disc"]})
     with pytest.raises(WorkflowError, match=r"only 1 of 2 runs .*run 2: 1211 particles \(100 %\) fell off"):
         _finite(table, "angle_deg", "screening", 2)
+
+
+def test_response_surface_replicates_rerun_the_design_and_keep_the_first_pass(write_project):
+    # a noisy response (piles) needs more than one pass of the design: the second pass adds pure
+    # error and reuses the first pass's stored runs (alfalfa seeds, 2026-12-23)
+    path = write_project()
+    calibrate(load(path), executor=SerialExecutor())
+    path.write_text(path.read_text().replace('centre_points = 3\n', 'centre_points = 3\nreplicates = 2\n'))
+    ex = Counting()
+    res = calibrate(load(path), executor=ex)
+    rs = res.stage("response_surface")
+    assert len(rs.table) == 30 and rs.summary["replicates"] == 2
+    first, second = rs.table.iloc[:15], rs.table.iloc[15:]
+    assert first[["X2", "X3", "X4"]].to_numpy().tolist() == second[["X2", "X3", "X4"]].to_numpy().tolist()
+    assert not (first["angle_deg"].to_numpy() == second["angle_deg"].to_numpy()).all()  # new seeds
+    assert ex.submitted == 15 + 2  # the second pass and the new optimum's confirmations only
+    anova = {r["Source"]: r for r in rs.objects["fits"]["angle_deg"].to_dict()["anova"]}
+    assert anova["Pure Error"]["df"] == 30 - 13  # 13 distinct BBD points

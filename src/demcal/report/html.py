@@ -205,7 +205,9 @@ def _stage_html(s, project, prev: dict) -> str:
                           "run table below) and the relative error to the target [%]"))
     elif s.name == "response_surface":
         parts.append(f"<p>Design: {_e(sm['design'])} on {_e(', '.join(sm['factors']))}, "
-                     f"{len(s.table)} runs. Runs without a finite response (left out of the fit): "
+                     f"{len(s.table)} runs"
+                     + (f" ({sm['replicates']} passes of the design)" if sm.get("replicates", 1) > 1 else "")
+                     + ". Runs without a finite response (left out of the fit): "
                      f"{_e(json.dumps(sm['dropped_runs']))}</p>")
         opt = prev.get("optimisation")
         hold = (opt.summary.get("settings") if opt is not None and opt.complete else None) or {}

@@ -168,6 +168,9 @@ class ResponseSurfaceStage(_Stage):
     model: Literal["linear", "2fi", "quadratic"] = "quadratic"
     reduce: Literal["none", "backward"] = "none"
     alpha: float = Field(0.05, gt=0, lt=1)
+    # every design point run this many times (new seeds): noisy responses (piles) need more than one
+    # pass before a surface can place an optimum; replicates add pure error, as in Design-Expert
+    replicates: int = Field(1, ge=1, le=10)
 
 
 class OptimisationStage(_Stage):

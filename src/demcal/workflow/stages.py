@@ -274,7 +274,9 @@ def response_surface(ctx, prev: dict) -> StageResult:
     else:
         design = central_composite(space, kind=cfg.ccd_kind, centre_points=cfg.centre_points,
                                    levels=levels)
-    table, complete = _run_rows(ctx, "response_surface", _rows(design))
+    # replicates repeat the whole design after the first pass, so a pass that was run already keeps
+    # its seeds (and its stored runs) when replicates are added later
+    table, complete = _run_rows(ctx, "response_surface", _rows(design) * cfg.replicates)
     if not complete:
         return StageResult("response_surface", False, design=design)
     fits, dropped = {}, {}
@@ -290,7 +292,7 @@ def response_surface(ctx, prev: dict) -> StageResult:
         if cfg.reduce == "backward":
             fit = backward_elimination(fit, cfg.alpha)
         fits[resp] = fit
-    summary = {"factors": names, "design": design.kind, "levels": levels,
+    summary = {"factors": names, "design": design.kind, "levels": levels, "replicates": cfg.replicates,
                "space": design.space.to_list(), "dropped_runs": dropped,
                "fits": {r: f.to_dict() for r, f in fits.items()}}
     return StageResult("response_surface", True, table, design, summary, {"fits": fits})
