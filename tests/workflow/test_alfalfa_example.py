@@ -57,3 +57,16 @@ def test_text_choices_are_checked_on_load(tmp_path, line, key):
     bad.write_text(text)
     with pytest.raises(config.ConfigError, match=key):
         config.load(bad)
+
+
+@pytest.mark.parametrize(("part", "pile_sd"), [("seeds", 4.42), ("powder", 1.45)])
+def test_quick_confirmation_mean_is_sharper_than_its_band(part, pile_sd):
+    # pile SDs measured at the optimum (2026-12-23: seeds 44 piles, powder 12 piles); 12 seeds piles left
+    # the mean's 95 % interval +-2.39 deg against a +-1.64 deg band, so a pass could not be told from luck
+    from demcal.workflow.stages import _mean_interval
+
+    project = config.load(FOLDER / f"{part}.toml", profile="quick")
+    conf = project.stages.confirmation
+    band = conf.tolerance_percent / 100 * project.targets["angle_silhouette_deg"].value
+    ci, _ = _mean_interval(pile_sd, conf.replicates, band)
+    assert ci <= band, (part, conf.replicates, ci, band)
