@@ -54,7 +54,7 @@ def test_make_run_example_calibrates_and_confirms_within_its_tolerance(tmp_path)
     assert res.exit_code == 0, res.output
     data = json.loads((tmp_path / "output" / "project-quick" / "report" / "results.json").read_text())
     conf = data["stages"]["confirmation"]["summary"]["responses"]["angle_silhouette_deg"]
-    assert conf["n"] == 3 and conf["within_tolerance"], conf
+    assert conf["n"] == 7 and conf["within_tolerance"], conf
     opt = data["stages"]["optimisation"]["summary"]
     assert not opt.get("warnings"), opt["warnings"]  # the target is reachable inside the design
 
@@ -67,6 +67,17 @@ def test_rapeseed_quick_confirmation_can_judge_its_tolerance_band():
     band = conf.tolerance_percent / 100 * project.targets["angle_silhouette_deg"].value
     pile_sd = 2.5  # deg, the pooled figure of the 2026-12-15 replicate groups
     assert pile_sd / conf.replicates ** 0.5 <= 0.6 * band, conf.replicates
+
+
+def test_make_run_confirmation_mean_is_sharper_than_its_band():
+    # the quick funnel pile scatters ~1.3 deg (pure error); 3 piles left the mean's 95 % interval +-2.5 deg
+    # against the +-1.22 deg band (2026-12-23: 24.88 +- 0.99 deg, n 3), so a pass could not be told from luck
+    from demcal.workflow.stages import _mean_interval
+
+    project = config.load(EXAMPLES / "pakchoi_ccd" / "project.toml", profile="quick")
+    conf = project.stages.confirmation
+    band = conf.tolerance_percent / 100 * project.targets["angle_silhouette_deg"].value
+    assert _mean_interval(1.3, conf.replicates, band)[0] <= band, conf.replicates
 
 
 def test_pakchoi_quick_confirmation_can_judge_its_tolerance_band():
