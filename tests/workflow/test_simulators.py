@@ -105,15 +105,29 @@ def test_command_kind_with_unknown_placeholder_fails_with_the_allowed_names(tmp_
         assert s.counts() == {"failed": 10}
 
 
+_LATER_STAGES_OFF = """
+[stages.response_surface]
+enabled = false
+[stages.optimisation]
+enabled = false
+[stages.confirmation]
+enabled = false
+"""
+
+
+def _early_stages(tmp_path, kind, target, stages):
+    """A project of BASE's parameters on ``kind`` with only ``stages`` (screening/steepest) run."""
+    text = BASE.split("[targets.angle_deg]")[0].replace("{kind}", kind)
+    text += f"\n[targets.angle_deg]\nvalue = {target}\nsd = 0.5\n" + stages + _LATER_STAGES_OFF
+    p = tmp_path / "q.toml"
+    p.write_text(text, encoding="utf-8")
+    return calibrate(load(p), executor=SerialExecutor())
+
+
 def test_steepest_path_direction_is_judged_at_the_centre_points(tmp_path):
     # corners average 21 deg, the centre reads 25 deg, the target is 23 deg: the path must go down
     # (bug fixed 2026-12-23: the mean of all screening runs sent it up, away from the target)
-    text = BASE.split("[targets.angle_deg]")[0].replace("{kind}", "python:tests.workflow.sims:curved")
-    text += """
-[targets.angle_deg]
-value = 23.0
-sd = 0.5
-
+    res = _early_stages(tmp_path, "python:tests.workflow.sims:curved", 23.0, """
 [stages.screening]
 enabled = true
 centre_points = 1
@@ -124,17 +138,7 @@ max_factors = 2
 enabled = true
 steps = 3
 key_step = 0.5
-
-[stages.response_surface]
-enabled = false
-[stages.optimisation]
-enabled = false
-[stages.confirmation]
-enabled = false
-"""
-    p = tmp_path / "q.toml"
-    p.write_text(text, encoding="utf-8")
-    res = calibrate(load(p), executor=SerialExecutor())
+""")
     scr, st = res.stage("screening"), res.stage("steepest")
     assert scr.summary["mean"] < 23.0 < scr.summary["centre_mean"] == pytest.approx(25.0)
     assert scr.summary["centre_runs"] == 1
@@ -147,29 +151,14 @@ def test_steepest_factor_stopped_at_its_bound_keeps_its_screening_range(tmp_path
     # mus climbs 0.5 -> 0.78 -> 0.8 (bound) -> 0.8: the best step's neighbours leave it 0.78-0.8, 7 % of a
     # step, and a surface on that sliver cannot see mus (bug fixed 2026-12-23: alfalfa powder D_s got
     # 0.05-0.0511 of 0.05-0.25); mur moves freely and keeps its neighbours 0.05-0.09
-    text = BASE.split("[targets.angle_deg]")[0].replace("{kind}", "python:tests.workflow.sims:raises")
-    text += """
-[targets.angle_deg]
-value = 28.0
-sd = 0.5
-
+    st = _early_stages(tmp_path, "python:tests.workflow.sims:raises", 28.0, """
 [stages.steepest]
 enabled = true
 steps = 4
 factors = ["mus", "mur"]
 start = { mus = 0.5, mur = 0.03 }
 step = { mus = 0.28, mur = 0.02 }
-
-[stages.response_surface]
-enabled = false
-[stages.optimisation]
-enabled = false
-[stages.confirmation]
-enabled = false
-"""
-    p = tmp_path / "q.toml"
-    p.write_text(text, encoding="utf-8")
-    st = calibrate(load(p), executor=SerialExecutor()).stage("steepest")
+""").stage("steepest")
     assert st.summary["best_step"] == 3
     assert st.table["mus"].tolist() == pytest.approx([0.5, 0.78, 0.8, 0.8])
     assert set(st.summary["ranges"]) == {"mur"}
