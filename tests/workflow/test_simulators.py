@@ -165,3 +165,18 @@ step = { mus = 0.28, mur = 0.02 }
     assert st.summary["ranges"]["mur"] == pytest.approx((0.05, 0.09))
     why = st.summary["screening_ranges_kept"]["mus"]
     assert "0.78 to 0.8" in why and "7% of a step" in why and "screening range 0.2 to 0.8" in why
+
+
+def test_steepest_kept_range_is_a_warning_in_the_report(tmp_path):
+    from demcal.report import write_report
+
+    res = _early_stages(tmp_path, "python:tests.workflow.sims:raises", 28.0, """
+[stages.steepest]
+enabled = true
+steps = 4
+factors = ["mus", "mur"]
+start = { mus = 0.5, mur = 0.03 }
+step = { mus = 0.28, mur = 0.02 }
+""")
+    page = write_report(res, tmp_path / "report").read_text()
+    assert "<p class='warn'>mus: its neighbours on the path span 0.78 to 0.8" in page

@@ -37,10 +37,11 @@ __all__ = ["STAGES", "StageResult", "WorkflowError", "confirmation", "optimisati
            "response_surface", "screening", "steepest"]
 
 STAGES = ("screening", "steepest", "response_surface", "optimisation", "confirmation")
+#: A steepest-path neighbour range under this many steps means the bounds stopped the factor:
+#: it keeps its screening range.
+MIN_RANGE_STEPS = 0.5
 #: Seed offsets: each stage's runs get their own seeds (design centre replicates differ,
 #: confirmation replicates are new piles, not repeats of design runs).
-# A neighbour range under half a step means the bounds stopped the factor: it keeps its screening range.
-MIN_RANGE_STEPS = 0.5
 _SEED_OFFSET = {"screening": 0, "steepest": 1000, "response_surface": 2000, "confirmation": 10000}
 
 
@@ -402,10 +403,10 @@ def _mean_interval(sd: float, n: int, tolerance: float, n_max: int = 200) -> tup
 
     if n < 2 or not math.isfinite(sd):
         return math.nan, None
-    ci = float(student_t.ppf(0.975, n - 1) * sd / math.sqrt(n))
-    need = next((k for k in range(2, n_max + 1) if student_t.ppf(0.975, k - 1) * sd / math.sqrt(k) <= tolerance),
-                None)
-    return ci, need
+    k = np.arange(2, max(n, n_max) + 1)
+    half = student_t.ppf(0.975, k - 1) * sd / np.sqrt(k)  # the interval at every replicate count
+    fits = np.flatnonzero(half[k <= n_max] <= tolerance)
+    return float(half[n - 2]), (int(k[fits[0]]) if fits.size else None)
 
 
 def confirmation_sharpness(resp: str, r: dict, tolerance_percent: float, unit: str = "") -> str | None:
