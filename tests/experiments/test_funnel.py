@@ -42,7 +42,7 @@ def test_clogged_funnel_is_flagged():
     # a 2.5-diameter outlet jams with these frictional spheres
     r = funnel.run(SEED, PLA, particle_particle=STICKY, particle_wall=STICKY,
                    params=tiny(outlet_diameter=0.0025), profile=TINY, threads=1)
-    assert r.details["clogged"]
+    assert r.details["clogged"] and not r.details["pile_reached_outlet"]
     assert r.details["particles_in_funnel"] > 150
     assert any("funnel clogged" in f and "outlet_diameter" in f for f in r.flags)
 
@@ -54,3 +54,27 @@ def test_bad_parameters_name_the_field():
         funnel.Funnel(mass=0.01, count=100)
     with pytest.raises(ConfigError, match="Funnel.top_diameter"):
         funnel.Funnel(top_diameter=0.01, outlet_diameter=0.015)
+
+
+def test_a_column_up_to_the_outlet_is_named_not_just_not_at_rest():
+    # cohesive grains (Bond number ~25) with a rolling law that holds them: they stick where
+    # they land and stand under the outlet until the factory cannot place more
+    powder = dc.Material("powder", density=1500.0, youngs_modulus=46.7e6, poisson_ratio=0.3)
+    sticky = dict(restitution=0.15, static_friction=0.8, rolling_friction=0.35, surface_energy=0.2)
+    r = funnel.run(powder, PLA, particle_particle=sticky, particle_wall=STICKY,
+                   params=tiny(outlet_height=0.006, base_diameter=0.03, time_max=0.5),
+                   profile=TINY, rolling_model="standard_limited", threads=1)
+    assert r.details["particles_in_funnel"] > 0 and not r.details["at_rest"]
+    assert r.details["pile_reached_outlet"]
+    col = [f for f in r.flags if "reached the funnel outlet" in f]
+    assert col and "a column" in col[0], r.flags
+    # a full funnel over a column is not a clog: no "wider outlet" advice
+    assert not any("funnel clogged" in f for f in r.flags), r.flags
+    assert not any("rolling_model 'standard'" in f for f in r.flags)  # it is not the creep
+
+
+def test_a_type_a_pile_still_moving_gets_the_rolling_hint():
+    r = funnel.run(SEED, PLA, particle_particle=STICKY, particle_wall=STICKY,
+                   params=tiny(time_max=0.25), profile=TINY, rolling_model="standard", threads=1)
+    assert not r.details["at_rest"] and r.details["particles_in_funnel"] == 0
+    assert any("'standard_limited'" in f for f in r.flags), r.flags

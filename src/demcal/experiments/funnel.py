@@ -175,19 +175,34 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
                "particles_generated": n_total, "particles_lost": len(sim.removed),
                "mass_in_scene_kg": float(np.sum(st.masses)), "at_rest": rest.at_rest,
                "final_rms_speed_m_s": rest.last, "factories_done": sim.factories_done}
-    if clog["clogged"]:
+    below = st.positions[:, 2] < z_out if st.count else np.zeros(0, bool)
+    top = float(np.max(st.positions[below, 2] + st.radii[below])) if below.any() else 0.0
+    column = bool(n_left) and top >= z_out - d_max  # the pile holds up what is left in the funnel
+    details["pile_reached_outlet"] = column
+    if column:
+        flags.append(f"pile reached the funnel outlet ({top * 1e3:.1f} mm high, outlet at "
+                     f"{z_out * 1e3:.1f} mm) with {n_left} particles standing in the funnel: a column "
+                     f"under the outlet, not a heap (too cohesive or too much rolling friction for "
+                     f"this funnel: a wider base, a larger pour or a higher outlet)")
+    elif clog["clogged"]:
         flags.append(f"funnel clogged: {n_left} of {n_total} particles stuck above the "
                      f"{p.outlet_diameter * 1e3:.1f} mm outlet (Funnel.outlet_diameter = "
                      f"{p.outlet_diameter} m; expected a wider outlet)")
-    elif not rest.at_rest:
-        flags.append(f"pile not at rest after {p.time_max} s (rms speed {rest.last:.3g} m/s, "
-                     f"{n_left} particles still in the funnel, factory done: "
-                     f"{sim.factories_done})")
+    if not rest.at_rest and not clog["clogged"]:
+        speed = f"rms speed {rest.last:.3g} m/s" if math.isfinite(rest.last) else \
+            "not checked while grains stand in the funnel"
+        flags.append(f"pile not at rest after {p.time_max} s ({speed}, {n_left} particles still in "
+                     f"the funnel, factory done: {sim.factories_done})")
+        if rolling_model == "standard" and math.isfinite(rest.last):
+            # measured: benchmarks/README.md (incline table) and examples/alfalfa/README.md
+            flags.append("under rolling_model 'standard' (type A as documented) a static pile creeps: the "
+                         "torque flips with the spin every step and cannot hold a grain still. If a longer "
+                         "time_max does not bring it to rest, use 'standard_limited' (the same torque with its "
+                         "static limit)")
     if len(sim.removed) > 0.05 * max(n_total, 1):
         flags.append(f"{len(sim.removed)} particles ({100 * len(sim.removed) / n_total:.0f} %) "
                      f"fell off the {p.base_diameter * 1e3:.0f} mm base disc")
-    on_base = st.positions[:, 2] < z_out if st.count else np.zeros(0, bool)
-    pos, rad = st.positions[on_base], st.radii[on_base]
+    pos, rad = st.positions[below], st.radii[below]
     meas, sil_deg, sil = measure_both(pos, rad, flags, details, n_planes=p.n_planes,
                                       views=p.silhouette_views)
     watch.lap("measure")

@@ -99,7 +99,7 @@ def _run_rows(ctx, stage: str, rows: list[dict], *, pictures: bool = False):
     return _table(ctx, stage, rows, records) if complete else None, complete
 
 
-_LOST = ("could not be measured", "fell off", "clogged", "no particles")
+_LOST = ("could not be measured", "fell off", "clogged", "no particles", "reached the funnel outlet")
 
 
 def _why_lost(error: str, flags: str) -> str:
