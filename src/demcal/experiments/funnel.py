@@ -21,7 +21,9 @@ from the vertical: the seeds slide on it at mu_s < 1.9), outlet 40 mm above a 10
 Clogging: after the factory has finished, the number of particles still above the outlet is
 checked every ``clog_window`` seconds; if it has not fallen while the grains in the funnel are
 (nearly) still, the funnel is clogged: the result is flagged (``details["clogged"]``), the
-remaining particles are reported, and the pile below is measured as it is (or not at all).
+remaining particles are reported, and the pile below is measured as it is (or not at all). A
+pile that has grown up to the outlet holds the rest in the funnel: that is flagged as a column
+(``details["pile_reached_outlet"]``), not as a clog, since a wider outlet would not help.
 """
 
 from __future__ import annotations
