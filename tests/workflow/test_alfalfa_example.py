@@ -31,9 +31,19 @@ def test_table1_ranges_contain_the_papers_optimum():
     seeds = config.load(FOLDER / "seeds.toml").parameters
     for name, v in (("C_m", 0.188), ("D_m", 0.684), ("G_m", 0.371)):
         assert seeds[name].low < v < seeds[name].high
-    powder = config.load(FOLDER / "powder.toml").parameters
-    for name, v in (("B_s", 0.887), ("C_s", 0.319), ("G_s", 0.162)):
-        assert powder[name].low < v < powder[name].high
+    powder = config.load(FOLDER / "powder.toml")
+    assert powder.parameters["B_s"].low < 0.887 < powder.parameters["B_s"].high
+
+
+def test_powder_ranges_leave_table1_where_a_resting_heap_stands_columns():
+    # README.md "Type A and the resting heap": with a rolling law that holds a heap, Table 1's
+    # mu_r 0.25-0.45 and gamma 0.1-0.3 J/m^2 stand columns in the quick nozzle (pilot piles, 2026-12-24);
+    # the paper's values (0.319, 0.162) lie above the ranges used, and the rolling law is the limited one
+    powder = config.load(FOLDER / "powder.toml")
+    assert powder.experiment.rolling_model == "standard_limited"
+    for name, v in (("C_s", 0.319), ("G_s", 0.162)):
+        assert powder.parameters[name].high < v
+    assert powder.parameters["G_s"].low == 0.0
 
 
 def test_roll_part_rolls_a_chain_seed():
@@ -59,10 +69,11 @@ def test_text_choices_are_checked_on_load(tmp_path, line, key):
         config.load(bad)
 
 
-@pytest.mark.parametrize(("part", "pile_sd"), [("seeds", 4.42), ("powder", 1.45)])
+@pytest.mark.parametrize(("part", "pile_sd"), [("seeds", 4.42), ("powder", 1.75)])
 def test_quick_confirmation_mean_is_sharper_than_its_band(part, pile_sd):
-    # pile SDs measured at the optimum (2026-12-23: seeds 44 piles, powder 12 piles); 12 seeds piles left
-    # the mean's 95 % interval +-2.39 deg against a +-1.64 deg band, so a pass could not be told from luck
+    # pile SDs measured at the optimum (seeds 2026-12-23, 44 piles; powder 2026-12-24, 12 resting heaps);
+    # 12 seeds piles left the mean's 95 % interval +-2.39 deg against a +-1.64 deg band, so a pass could
+    # not be told from luck
     from demcal.workflow.stages import _mean_interval
 
     project = config.load(FOLDER / f"{part}.toml", profile="quick")
