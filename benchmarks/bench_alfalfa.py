@@ -15,6 +15,8 @@ contacts per body, the clump/sphere ratio of the medians.
 
     python benchmarks/bench_alfalfa.py clumps --n 300 --steps 2000 --repeats 3
     python benchmarks/bench_alfalfa.py scaling --mass 0.66e-3
+    python benchmarks/bench_alfalfa.py scaling --setup quick --mass 3.2e-3 --time-max 1.6 \
+        --rolling standard_limited --gamma6 0.00928 --mu-s 0.8 --mu-r 0.0762 --mu-r-wall 0.278 --factors 8
 """
 
 from __future__ import annotations
@@ -43,22 +45,32 @@ DIMS = (2.356e-3, 1.390e-3, 1.071e-3)  # iiste JBAH 43338, 7.98 % d.b.
 D_REAL, E_REAL, GAMMA_6 = 0.25e-3, 7.78e7, 0.162
 
 
+#: the pour set-ups: "small" the 0.66 g funnel of 2026-12-15; "quick" examples/alfalfa/powder.toml's
+#: quick heap (16 -> 12 mm nozzle 22 mm above a 30 mm disc, 3.2 g in 0.8 s)
+SETUPS = {
+    "small": dict(fill_time=0.3, top_diameter=0.03, outlet_diameter=0.010, cone_height=0.02, outlet_height=0.02,
+                  base_diameter=0.04),
+    "quick": dict(fill_time=0.8, top_diameter=0.016, outlet_diameter=0.012, cone_height=0.004, outlet_height=0.022,
+                  base_diameter=0.03, rest_speed=5e-3, clog_window=0.1),
+}
+
+
 def scaling(args) -> list[dict]:
     out = []
     for k in args.factors:
-        s = powder_scaling(k, diameter=D_REAL, youngs_modulus=E_REAL, surface_energy=GAMMA_6 / 6,
+        s = powder_scaling(k, diameter=D_REAL, youngs_modulus=E_REAL, surface_energy=args.gamma6 / 6,
                            density=1500.0, poisson_ratio=0.296)
         powder = dc.Material("powder", density=1500.0, youngs_modulus=s["youngs_modulus"], poisson_ratio=0.296)
         t0 = time.perf_counter()
-        r = funnel.run(powder, STEEL, particle_particle=dict(restitution=0.15, static_friction=0.887,
-                                                             rolling_friction=0.319,
+        r = funnel.run(powder, STEEL, particle_particle=dict(restitution=0.15, static_friction=args.mu_s,
+                                                             rolling_friction=args.mu_r,
                                                              surface_energy=s["surface_energy"]),
-                       particle_wall=dict(restitution=0.15, static_friction=0.72, rolling_friction=0.29),
+                       particle_wall=dict(restitution=0.15, static_friction=0.72, rolling_friction=args.mu_r_wall),
                        params=funnel.Funnel(mass=args.mass, mean_diameter=s["diameter"],
-                                            std_diameter=0.03 * s["diameter"], fill_time=0.3, top_diameter=0.03,
-                                            outlet_diameter=0.010, cone_height=0.02, outlet_height=0.02,
-                                            base_diameter=0.04, time_max=args.time_max),
-                       profile=Profile("bench", stiffness_factor=args.stiffness), seed=args.seed)
+                                            std_diameter=0.03 * s["diameter"], time_max=args.time_max,
+                                            **SETUPS[args.setup]),
+                       profile=Profile("bench", stiffness_factor=args.stiffness), rolling_model=args.rolling,
+                       seed=args.seed, threads=1)
         row = {"factor": k, "diameter_mm": s["diameter"] * 1e3, "surface_energy_J_m2": s["surface_energy"],
                "youngs_modulus_Pa": s["youngs_modulus"], "grains": r.details["particles_generated"],
                "angle_silhouette_deg": r.responses["angle_silhouette_deg"], "angle_deg": r.responses["angle_deg"],
@@ -141,6 +153,12 @@ def main(argv=None) -> int:
     a1.add_argument("--stiffness", type=float, default=0.1, help="profile stiffness factor")
     a1.add_argument("--time-max", type=float, default=2.5, help="simulated-time limit of a pile (s)")
     a1.add_argument("--seed", type=int, default=0)
+    a1.add_argument("--setup", choices=sorted(SETUPS), default="small", help="the pour (SETUPS)")
+    a1.add_argument("--rolling", default="standard", help="rolling model (standard_limited: a heap that rests)")
+    a1.add_argument("--gamma6", type=float, default=GAMMA_6, help="powder surface energy at x6 (J/m^2)")
+    a1.add_argument("--mu-s", type=float, default=0.887, help="powder-powder static friction")
+    a1.add_argument("--mu-r", type=float, default=0.319, help="powder-powder rolling friction")
+    a1.add_argument("--mu-r-wall", type=float, default=0.29, help="powder-steel rolling friction")
     a2 = sub.add_parser("clumps", help="7-sphere seeds vs spheres, same bodies, same box")
     a2.add_argument("--n", type=int, default=300)
     a2.add_argument("--settle", type=float, default=0.15, help="untimed settling (simulated s)")
