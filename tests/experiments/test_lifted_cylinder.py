@@ -75,6 +75,15 @@ def test_pile_not_at_rest_is_flagged():
                profile=TINY, threads=1)
     assert not r.ok
     assert any("not at rest" in f for f in r.flags)
+    assert any("'standard_limited'" in f for f in r.flags)  # the default type A: the creep hint
+
+
+def test_pile_not_at_rest_under_the_limited_law_gets_no_type_a_hint():
+    r = lc.run(SEED, AL, particle_particle=STICKY, particle_wall=STICKY,
+               params=tiny(count=60, relax_time_max=0.005, check_interval=0.0025),
+               profile=TINY, rolling_model="standard_limited", threads=1)
+    assert any("not at rest" in f for f in r.flags)
+    assert not any("'standard_limited'" in f for f in r.flags)
 
 
 def test_contact_options_reach_the_engine():

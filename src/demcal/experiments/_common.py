@@ -108,6 +108,13 @@ def rms_speed(sim) -> float:
     return math.sqrt(2.0 * s.kinetic_energy() / total)
 
 
+#: added to a "not at rest" flag under rolling_model "standard" (measured: benchmarks/README.md, the
+#: incline table; examples/alfalfa/README.md, "Type A and the resting heap")
+TYPE_A_CREEP_HINT = ("under rolling_model 'standard' (type A as documented) a static pile creeps: the torque "
+                     "flips with the spin every step and cannot hold a grain still. If a longer time limit does "
+                     "not bring it to rest, use 'standard_limited' (the same torque with its static limit)")
+
+
 class RestMonitor:
     """Callback that stops a run once the rms speed stays below ``speed`` for ``hold`` checks.
 

@@ -35,6 +35,7 @@ import numpy as np
 
 from demcal.core.errors import bad_value
 from demcal.experiments._common import (
+    TYPE_A_CREEP_HINT,
     RestMonitor,
     Stopwatch,
     as_interaction,
@@ -196,11 +197,7 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
         flags.append(f"pile not at rest after {p.time_max} s ({speed}, {n_left} particles still in "
                      f"the funnel, factory done: {sim.factories_done})")
         if rolling_model == "standard" and math.isfinite(rest.last):
-            # measured: benchmarks/README.md (incline table) and examples/alfalfa/README.md
-            flags.append("under rolling_model 'standard' (type A as documented) a static pile creeps: the "
-                         "torque flips with the spin every step and cannot hold a grain still. If a longer "
-                         "time_max does not bring it to rest, use 'standard_limited' (the same torque with its "
-                         "static limit)")
+            flags.append(TYPE_A_CREEP_HINT)
     if len(sim.removed) > 0.05 * max(n_total, 1):
         flags.append(f"{len(sim.removed)} particles ({100 * len(sim.removed) / n_total:.0f} %) "
                      f"fell off the {p.base_diameter * 1e3:.0f} mm base disc")

@@ -40,6 +40,7 @@ import numpy as np
 
 from demcal.core.errors import ConfigError, bad_value
 from demcal.experiments._common import (
+    TYPE_A_CREEP_HINT,
     RestMonitor,
     Stopwatch,
     as_interaction,
@@ -285,6 +286,8 @@ def _one(particle, wall, *, particle_particle, particle_wall, params, profile, r
     if not mon.at_rest:
         flags.append(f"pile not at rest after relaxing {p.relax_time_max} s (rms speed "
                      f"{mon.last:.3g} m/s > rest_speed = {p.rest_speed} m/s)")
+        if rolling_model == "standard":
+            flags.append(TYPE_A_CREEP_HINT)
     if observer is not None:
         observer("relaxed", sim)
     watch.lap("relax")
