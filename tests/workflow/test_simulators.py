@@ -147,18 +147,22 @@ key_step = 0.5
     assert mus[-1] < mus[0]
 
 
-def test_steepest_factor_stopped_at_its_bound_keeps_its_screening_range(tmp_path):
-    # mus climbs 0.5 -> 0.78 -> 0.8 (bound) -> 0.8: the best step's neighbours leave it 0.78-0.8, 7 % of a
-    # step, and a surface on that sliver cannot see mus (bug fixed 2026-12-23: alfalfa powder D_s got
-    # 0.05-0.0511 of 0.05-0.25); mur moves freely and keeps its neighbours 0.05-0.09
-    st = _early_stages(tmp_path, "python:tests.workflow.sims:raises", 28.0, """
+# a hand-given path on which mus runs into its bound 0.8 at step 3 and mur moves freely
+_PATH_INTO_MUS_BOUND = """
 [stages.steepest]
 enabled = true
 steps = 4
 factors = ["mus", "mur"]
 start = { mus = 0.5, mur = 0.03 }
 step = { mus = 0.28, mur = 0.02 }
-""").stage("steepest")
+"""
+
+
+def test_steepest_factor_stopped_at_its_bound_keeps_its_screening_range(tmp_path):
+    # mus climbs 0.5 -> 0.78 -> 0.8 (bound) -> 0.8: the best step's neighbours leave it 0.78-0.8, 7 % of a
+    # step, and a surface on that sliver cannot see mus (bug fixed 2026-12-23: alfalfa powder D_s got
+    # 0.05-0.0511 of 0.05-0.25); mur moves freely and keeps its neighbours 0.05-0.09
+    st = _early_stages(tmp_path, "python:tests.workflow.sims:raises", 28.0, _PATH_INTO_MUS_BOUND).stage("steepest")
     assert st.summary["best_step"] == 3
     assert st.table["mus"].tolist() == pytest.approx([0.5, 0.78, 0.8, 0.8])
     assert set(st.summary["ranges"]) == {"mur"}
@@ -170,13 +174,6 @@ step = { mus = 0.28, mur = 0.02 }
 def test_steepest_kept_range_is_a_warning_in_the_report(tmp_path):
     from demcal.report import write_report
 
-    res = _early_stages(tmp_path, "python:tests.workflow.sims:raises", 28.0, """
-[stages.steepest]
-enabled = true
-steps = 4
-factors = ["mus", "mur"]
-start = { mus = 0.5, mur = 0.03 }
-step = { mus = 0.28, mur = 0.02 }
-""")
+    res = _early_stages(tmp_path, "python:tests.workflow.sims:raises", 28.0, _PATH_INTO_MUS_BOUND)
     page = write_report(res, tmp_path / "report").read_text()
     assert "<p class='warn'>mus: its neighbours on the path span 0.78 to 0.8" in page
